@@ -1,0 +1,1 @@
+"""Experiments: one episode, sweeps (local or Dask), the results store, and reports."""

@@ -1,0 +1,1 @@
+"""Explorers: value iteration, topological graph, frontier; and their shared behaviours."""

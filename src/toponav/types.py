@@ -1,0 +1,56 @@
+"""Small frozen values that flow between the simulator, the map and the explorers."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A planar pose in world coordinates: metres and radians (counter-clockwise from +x)."""
+
+    x_m: float
+    y_m: float
+    theta_rad: float
+
+    def as_list(self) -> list[float]:
+        """``[x, y, theta]`` as plain floats (the ``result.json`` form)."""
+        return [float(self.x_m), float(self.y_m), float(self.theta_rad)]
+
+    def distance_to(self, x_m: float, y_m: float) -> float:
+        """Euclidean distance from this pose's position to ``(x_m, y_m)``."""
+        return math.hypot(x_m - self.x_m, y_m - self.y_m)
+
+
+@dataclass(frozen=True)
+class Command:
+    """A velocity command: forward speed and turn rate; the simulator clamps to wheel limits."""
+
+    v_mps: float = 0.0
+    omega_radps: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What the simulator reports after ``reset`` or ``step``.
+
+    Attributes
+    ----------
+    t_s : float
+        Simulated time in seconds.
+    pose : Pose
+        The true pose (the paper's simulator provides it; no localisation).
+    ranges_m : ndarray of float, shape (n_sonars,)
+        Echo distance per sonar, measured from the body edge; ``max_range`` means no echo.
+    collided : bool
+        Whether the last step was cut short by contact with an obstacle.
+    """
+
+    t_s: float
+    pose: Pose
+    ranges_m: NDArray[np.float64]
+    collided: bool = False
