@@ -1,0 +1,43 @@
+"""Planner names and how to build them; explorers are imported only when asked for."""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from toponav.errors import UnknownNameError
+from toponav.explore.base import Explorer
+
+# name -> "module:class"; every class takes keyword-only parameters with sane defaults.
+PLANNERS: dict[str, str] = {
+    "topological": "toponav.explore.topological:TopologicalExplorer",
+    "value-iteration": "toponav.explore.value_iteration:ValueIterationExplorer",
+    "frontier": "toponav.explore.frontier:FrontierExplorer",
+}
+
+
+def planner_names() -> list[str]:
+    """The planner names accepted by ``make_explorer`` and ``--planner``."""
+    return list(PLANNERS)
+
+
+def make_explorer(name: str, **params: Any) -> Explorer:
+    """Build the explorer called ``name`` with keyword ``params``.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`planner_names`.
+    **params
+        Passed to the explorer's constructor.
+
+    Returns
+    -------
+    Explorer
+        A fresh explorer; call ``reset(robot)`` before the first ``decide``.
+    """
+    if name not in PLANNERS:
+        raise UnknownNameError("planner", name, PLANNERS)
+    module_name, class_name = PLANNERS[name].split(":")
+    cls = getattr(importlib.import_module(module_name), class_name)
+    return cls(**params)
