@@ -1,0 +1,331 @@
+"""Exact grid traversal in continuous image coordinates (no fixed-step sampling).
+
+Coordinates are the image coordinates of :mod:`toponav.frame`: ``u`` grows with the column,
+``v`` with the row, cell ``(r, c)`` covers ``[c, c + 1) x [r, r + 1)``, distances are in cells.
+``blocked`` is a 2-D boolean raster; everything outside it counts as blocked (a ray leaving the
+raster hits a wall at its border).
+
+Two queries, each as an ``@njit`` kernel over plain arrays and as a validating Python wrapper:
+
+- :func:`first_hit_distance` / :func:`cast_ray` follow a ray cell by cell with the
+  Amanatides & Woo (1987) traversal and return the distance to the first blocked cell's
+  boundary (and, for :func:`cast_ray`, the outward normal of the face that was hit: the
+  Webots incidence rule in :mod:`toponav.sonar` needs it).
+- :func:`segment_is_clear` answers "does the closed segment meet any closed blocked cell
+  square?" exactly, by a row-band supercover traversal: it visits the cells Amanatides & Woo
+  visits *plus* the cells the segment only touches at a vertex or along an edge. A segment
+  through the grid vertex between two diagonal blocked cells is therefore **not** clear, and
+  the test is made conservative by ``1e-9`` cells against rounding.
+
+The Python wrappers ``first_hit_distance`` and ``segment_is_clear`` are also callable from
+other numba code: an :func:`numba.extending.overload` maps them to the kernels, so
+``from toponav.raycast import segment_is_clear`` works inside and outside ``@njit``.
+
+References
+----------
+J. Amanatides and A. Woo, "A fast voxel traversal algorithm for ray tracing",
+Eurographics 1987, pp. 3-10.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numba.extending import overload
+from numpy.typing import ArrayLike, NDArray
+
+from toponav.errors import InvalidParameterError
+
+__all__ = [
+    "cast_ray",
+    "cast_ray_kernel",
+    "first_hit_distance",
+    "first_hit_distance_kernel",
+    "segment_is_clear",
+    "segment_is_clear_kernel",
+]
+
+#: Slack (in cells) by which :func:`segment_is_clear` inflates each touched interval, so that
+#: a segment passing exactly through a vertex or along an edge is caught despite rounding.
+TOUCH_EPS = 1e-9
+
+
+@njit(cache=True, inline="always")
+def _is_blocked(blocked, row, col):
+    # Outside the raster counts as a wall.
+    if row < 0 or col < 0 or row >= blocked.shape[0] or col >= blocked.shape[1]:
+        return True
+    return blocked[row, col]
+
+
+@njit(cache=True)
+def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """Amanatides-Woo ray cast; returns ``(t, normal_u, normal_v)``.
+
+    ``(dir_u, dir_v)`` must be a unit vector. ``t`` is the distance (cells) to the boundary of
+    the first blocked cell (``0`` if the start cell is blocked or outside), or ``max_t`` if none
+    is met first. The normal is the outward unit normal of the face entered (``(0, 0)`` when
+    nothing was hit or the start cell is blocked; the diagonal when the ray enters a blocked
+    cell exactly through its corner).
+    """
+    col = math.floor(u0)
+    row = math.floor(v0)
+    if _is_blocked(blocked, row, col):
+        return 0.0, 0.0, 0.0
+    inf = math.inf
+    if dir_u > 0.0:
+        step_u = 1
+        t_max_u = (col + 1.0 - u0) / dir_u
+        t_delta_u = 1.0 / dir_u
+    elif dir_u < 0.0:
+        step_u = -1
+        t_max_u = (col - u0) / dir_u
+        t_delta_u = -1.0 / dir_u
+    else:
+        step_u = 0
+        t_max_u = inf
+        t_delta_u = inf
+    if dir_v > 0.0:
+        step_v = 1
+        t_max_v = (row + 1.0 - v0) / dir_v
+        t_delta_v = 1.0 / dir_v
+    elif dir_v < 0.0:
+        step_v = -1
+        t_max_v = (row - v0) / dir_v
+        t_delta_v = -1.0 / dir_v
+    else:
+        step_v = 0
+        t_max_v = inf
+        t_delta_v = inf
+    while True:
+        if t_max_u < t_max_v:
+            t = t_max_u
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            col += step_u
+            t_max_u += t_delta_u
+            if _is_blocked(blocked, row, col):
+                return max(t, 0.0), float(-step_u), 0.0
+        elif t_max_v < t_max_u:
+            t = t_max_v
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            row += step_v
+            t_max_v += t_delta_v
+            if _is_blocked(blocked, row, col):
+                return max(t, 0.0), 0.0, float(-step_v)
+        else:
+            # Exact vertex crossing (both infinite cannot happen for a unit direction).
+            t = t_max_u
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            side_u = _is_blocked(blocked, row, col + step_u)
+            side_v = _is_blocked(blocked, row + step_v, col)
+            # Conservative: touching a blocked cell at its corner counts as a hit.
+            if side_u and not side_v:
+                return t, float(-step_u), 0.0
+            if side_v and not side_u:
+                return t, 0.0, float(-step_v)
+            col += step_u
+            row += step_v
+            t_max_u += t_delta_u
+            t_max_v += t_delta_v
+            if side_u or _is_blocked(blocked, row, col):
+                return t, -step_u * 0.7071067811865476, -step_v * 0.7071067811865476
+
+
+@njit(cache=True)
+def first_hit_distance_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """Distance (cells) along a unit direction to the first blocked cell, or ``max_t``."""
+    return cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t)[0]
+
+
+@njit(cache=True)
+def segment_is_clear_kernel(blocked, u0, v0, u1, v1):
+    """Whether the closed segment meets no closed blocked (or outside) cell square.
+
+    Row-band supercover: for each row band ``[r, r + 1]`` the segment touches, the ``u``
+    interval it covers there (inflated by :data:`TOUCH_EPS`) names every touched column.
+    """
+    eps = TOUCH_EPS
+    du = u1 - u0
+    dv = v1 - v0
+    v_lo = min(v0, v1)
+    v_hi = max(v0, v1)
+    row_first = math.ceil(v_lo - eps) - 1
+    row_last = math.floor(v_hi + eps)
+    for row in range(row_first, row_last + 1):
+        if row < 0 or row >= blocked.shape[0]:
+            return False
+        # Parameter interval [t_a, t_b] of the segment inside the closed band.
+        if dv == 0.0:
+            t_a = 0.0
+            t_b = 1.0
+        else:
+            t_a = (row - eps - v0) / dv
+            t_b = (row + 1.0 + eps - v0) / dv
+            if t_a > t_b:
+                t_a, t_b = t_b, t_a
+            t_a = max(t_a, 0.0)
+            t_b = min(t_b, 1.0)
+            if t_a > t_b:
+                continue
+        ua = u0 + t_a * du
+        ub = u0 + t_b * du
+        if ua > ub:
+            ua, ub = ub, ua
+        col_first = math.ceil(ua - eps) - 1
+        col_last = math.floor(ub + eps)
+        if col_first < 0 or col_last >= blocked.shape[1]:
+            return False
+        for col in range(col_first, col_last + 1):
+            if blocked[row, col]:
+                return False
+    return True
+
+
+def _as_blocked(blocked: ArrayLike) -> NDArray[np.bool_]:
+    arr = np.asarray(blocked)
+    if arr.ndim != 2 or arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise InvalidParameterError(f"blocked must be a non-empty 2-D array, got shape {arr.shape}")
+    if arr.dtype != np.bool_:
+        if not np.issubdtype(arr.dtype, np.number):
+            raise InvalidParameterError(f"blocked must be boolean, got dtype {arr.dtype}")
+        arr = arr != 0
+    return np.ascontiguousarray(arr)
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise InvalidParameterError(f"{name} must be finite, got {value}")
+    return value
+
+
+def _unit(dir_u: float, dir_v: float) -> tuple[float, float]:
+    du = _finite("dir_u", dir_u)
+    dv = _finite("dir_v", dir_v)
+    norm = math.hypot(du, dv)
+    if norm == 0.0:
+        raise InvalidParameterError("direction (dir_u, dir_v) must be non-zero, got (0, 0)")
+    return du / norm, dv / norm
+
+
+def cast_ray(  # noqa: PLR0917
+    blocked: ArrayLike, u0: float, v0: float, dir_u: float, dir_v: float, max_t: float
+) -> tuple[float, float, float]:
+    """Cast one ray; return the hit distance and the hit face's outward normal.
+
+    Amanatides & Woo (1987) exact traversal in image coordinates.
+
+    Parameters
+    ----------
+    blocked : array_like of bool, shape (rows, cols)
+        True where a cell stops rays; outside the raster counts as blocked.
+    u0, v0 : float
+        Start point in image coordinates (cells).
+    dir_u, dir_v : float
+        Direction; normalised here (must be non-zero).
+    max_t : float
+        Maximum distance in cells (>= 0).
+
+    Returns
+    -------
+    t : float
+        Distance to the first blocked cell boundary, ``0`` if the start cell is blocked,
+        ``max_t`` if nothing is met within ``max_t``.
+    normal_u, normal_v : float
+        Outward normal of the face hit, ``(0, 0)`` if nothing was hit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> wall = np.zeros((4, 10), bool); wall[:, 7] = True
+    >>> cast_ray(wall, 2.5, 1.5, 1.0, 0.0, 20.0)
+    (4.5, -1.0, 0.0)
+    """
+    arr = _as_blocked(blocked)
+    du, dv = _unit(dir_u, dir_v)
+    max_t = _finite("max_t", max_t)
+    if max_t < 0:
+        raise InvalidParameterError(f"max_t must be >= 0, got {max_t}")
+    t, nu, nv = cast_ray_kernel(arr, _finite("u0", u0), _finite("v0", v0), du, dv, max_t)
+    return float(t), float(nu), float(nv)
+
+
+def first_hit_distance(  # noqa: PLR0917
+    blocked: ArrayLike, u0: float, v0: float, dir_u: float, dir_v: float, max_t: float
+) -> float:
+    """Distance in cells to the first blocked cell along a ray, or ``max_t``.
+
+    Amanatides & Woo (1987) exact traversal; see :func:`cast_ray` for the parameters.
+    Callable from ``@njit`` code too (then ``(dir_u, dir_v)`` must already be unit length).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> wall = np.zeros((4, 10), bool); wall[:, 7] = True
+    >>> first_hit_distance(wall, 2.5, 1.5, 1.0, 0.0, 3.0)
+    3.0
+    """
+    return cast_ray(blocked, u0, v0, dir_u, dir_v, max_t)[0]
+
+
+def segment_is_clear(blocked: ArrayLike, u0: float, v0: float, u1: float, v1: float) -> bool:
+    """Whether every cell the closed segment touches is free (exact supercover).
+
+    A cell counts as touched if the segment meets its closed square, so a segment passing
+    exactly through the vertex between two diagonal blocked cells is not clear; a segment
+    leaving the raster is not clear. Callable from ``@njit`` code too.
+
+    Parameters
+    ----------
+    blocked : array_like of bool, shape (rows, cols)
+        True where a cell is an obstacle.
+    u0, v0, u1, v1 : float
+        End points in image coordinates (cells).
+
+    Returns
+    -------
+    bool
+        True iff no touched cell is blocked or outside the raster.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> b = np.zeros((2, 2), bool); b[0, 1] = b[1, 0] = True
+    >>> segment_is_clear(b, 0.5, 0.5, 1.5, 1.5)
+    False
+    >>> segment_is_clear(np.zeros((3, 3), bool), 0.5, 0.5, 2.5, 1.5)
+    True
+    """
+    arr = _as_blocked(blocked)
+    coords = [_finite(n, x) for n, x in (("u0", u0), ("v0", v0), ("u1", u1), ("v1", v1))]
+    return bool(segment_is_clear_kernel(arr, *coords))
+
+
+@overload(first_hit_distance, jit_options={"cache": True})
+def _first_hit_distance_nb(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: ARG001, PLR0917
+    # Inside numba code the wrapper resolves straight to the kernel (no validation).
+    def impl(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+        return cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t)[0]
+
+    return impl
+
+
+@overload(segment_is_clear, jit_options={"cache": True})
+def _segment_is_clear_nb(blocked, u0, v0, u1, v1):  # noqa: ARG001
+    def impl(blocked, u0, v0, u1, v1):
+        return segment_is_clear_kernel(blocked, u0, v0, u1, v1)
+
+    return impl
+
+
+@overload(cast_ray, jit_options={"cache": True})
+def _cast_ray_nb(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: ARG001, PLR0917
+    def impl(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+        return cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t)
+
+    return impl
