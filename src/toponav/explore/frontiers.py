@@ -1,0 +1,214 @@
+"""Frontier detection, clustering and ranking: plain functions on grid masks.
+
+Yamauchi (1997), *A frontier-based approach for autonomous exploration*: a frontier cell is a
+known-free cell with an unknown 4-neighbour; 8-connected frontier cells form one frontier.
+The ranking follows ROS ``explore_lite`` (Horner 2016, ``frontier_search.cpp``): the cost of a
+frontier is ``potential_scale * distance_m - gain_scale * size_m``, lower is better. Unlike
+explore_lite, the distance here is the PATH distance over configuration-space free cells from
+the robot (a Dijkstra field, see :mod:`toponav.explore.frontier`), not the straight line, and
+the goal of a frontier is the reachable cell nearest to the robot among those within
+``reach_cells`` of the frontier (the robot must see the frontier, not stand on it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from toponav.errors import InvalidParameterError
+
+_FOUR = ndimage.generate_binary_structure(2, 1)
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+@dataclass(frozen=True)
+class Frontier:
+    """One ranked frontier cluster.
+
+    Attributes
+    ----------
+    label : int
+        Label in the cluster raster (1-based).
+    size_cells : int
+        Number of frontier cells.
+    centroid_rc : tuple of float
+        Mean (row, col) of its cells.
+    goal_rc : tuple of int
+        Reachable configuration-space cell from which the robot sees the frontier.
+    distance_m : float
+        Path distance from the robot to ``goal_rc``.
+    cost : float
+        ``potential_scale * distance_m - gain_scale * size_m``; lower is better.
+    """
+
+    label: int
+    size_cells: int
+    centroid_rc: tuple[float, float]
+    goal_rc: tuple[int, int]
+    distance_m: float
+    cost: float
+
+
+def frontier_mask(free: NDArray[np.bool_], unknown: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Known-free cells with at least one unknown 4-neighbour (Yamauchi's frontier cells).
+
+    Parameters
+    ----------
+    free, unknown : ndarray of bool, shape (rows, cols)
+        The grid's classification; cells outside the raster count as known (not frontier).
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    free = np.asarray(free, dtype=bool)
+    unknown = np.asarray(unknown, dtype=bool)
+    if free.shape != unknown.shape or free.ndim != 2:
+        raise InvalidParameterError(
+            f"free and unknown must be 2-D of one shape, got {free.shape} and {unknown.shape}"
+        )
+    near_unknown = ndimage.binary_dilation(unknown, structure=_FOUR)
+    return free & near_unknown
+
+
+def cluster_frontiers(
+    frontier: NDArray[np.bool_], *, min_cells: int = 1
+) -> tuple[NDArray[np.int32], int]:
+    """8-connected clusters of frontier cells, dropping those smaller than ``min_cells``.
+
+    Returns
+    -------
+    labels : ndarray of int32
+        0 off frontiers, 1..n on the kept clusters.
+    n : int
+        Number of kept clusters.
+    """
+    if min_cells < 1:
+        raise InvalidParameterError(f"min_cells must be >= 1, got {min_cells}")
+    labels, n = ndimage.label(frontier, structure=_EIGHT)
+    if n == 0:
+        return labels.astype(np.int32), 0
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    keep = sizes >= min_cells
+    keep[0] = False
+    relabel = np.zeros(n + 1, dtype=np.int32)
+    relabel[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+    return relabel[labels], int(keep.sum())
+
+
+def rank_frontiers(
+    labels: NDArray[np.int32],
+    n_clusters: int,
+    distance_cells: NDArray[np.float64],
+    resolution_m: float,
+    *,
+    reach_cells: float,
+    potential_scale: float = 3.0,
+    gain_scale: float = 1.0,
+    blacklist: NDArray[np.bool_] | None = None,
+) -> list[Frontier]:
+    """Rank the reachable, non-blacklisted clusters by explore_lite's cost, best first.
+
+    Parameters
+    ----------
+    labels, n_clusters
+        From :func:`cluster_frontiers`.
+    distance_cells : ndarray of float
+        Path distance in cells from the robot to every cell; ``inf`` where unreachable
+        (also every cell the body centre cannot occupy).
+    resolution_m : float
+        Metres per cell.
+    reach_cells : float
+        A goal cell must lie within this Euclidean distance (cells) of a frontier cell.
+    potential_scale, gain_scale : float
+        explore_lite's weights of distance and size (its defaults, 3 and 1).
+    blacklist : ndarray of bool, optional
+        Cells of frontiers given up on; a cluster touching one is skipped.
+
+    Returns
+    -------
+    list of Frontier
+        Sorted by ``cost`` then ``label`` (deterministic ties); empty if none is reachable.
+    """
+    if n_clusters == 0:
+        return []
+    frontier = labels > 0
+    # For every cell, which frontier cell is nearest and how far (Euclidean, cells).
+    gap, (near_r, near_c) = ndimage.distance_transform_edt(~frontier, return_indices=True)
+    nearest_label = labels[near_r, near_c]
+    candidate = np.isfinite(distance_cells) & (gap <= reach_cells)
+    if blacklist is not None:
+        banned = np.unique(labels[blacklist & frontier])
+        candidate &= ~np.isin(nearest_label, banned[banned > 0])
+    rows, cols = np.nonzero(candidate)
+    if rows.size == 0:
+        return []
+    cand_label = nearest_label[rows, cols]
+    cand_dist = distance_cells[rows, cols]
+    # Per label, the candidate with the smallest path distance (stable: row-major first).
+    order = np.lexsort((cand_dist, cand_label))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = cand_label[order][1:] != cand_label[order][:-1]
+    best = order[first]
+    sizes = np.bincount(labels.ravel(), minlength=n_clusters + 1)
+    index = np.arange(1, n_clusters + 1)
+    centroids = ndimage.center_of_mass(frontier, labels, index)
+    ranked = []
+    for i in best:
+        label = int(cand_label[i])
+        distance_m = float(cand_dist[i]) * resolution_m
+        size_m = float(sizes[label]) * resolution_m
+        cy, cx = centroids[label - 1]
+        ranked.append(
+            Frontier(
+                label=label,
+                size_cells=int(sizes[label]),
+                centroid_rc=(float(cy), float(cx)),
+                goal_rc=(int(rows[i]), int(cols[i])),
+                distance_m=distance_m,
+                cost=potential_scale * distance_m - gain_scale * size_m,
+            )
+        )
+    ranked.sort(key=lambda f: (f.cost, f.label))
+    return ranked
+
+
+def descend_path(
+    distance_cells: NDArray[np.float64], goal_rc: tuple[int, int]
+) -> NDArray[np.int64]:
+    """Cells from the robot to ``goal_rc`` by steepest descent of a distance field.
+
+    ``distance_cells`` is a shortest-path field from the robot (0 at the robot's cell), so
+    stepping from the goal to the 8-neighbour of least value always reaches 0; the walk is
+    then reversed.
+
+    Returns
+    -------
+    ndarray of int, shape (K, 2)
+        (row, col) per cell, robot first, goal last.
+    """
+    rows, cols = distance_cells.shape
+    r, c = goal_rc
+    if not np.isfinite(distance_cells[r, c]):
+        raise InvalidParameterError(f"goal_rc {goal_rc} is not reachable in the distance field")
+    path = [(r, c)]
+    for _ in range(rows * cols):
+        here = distance_cells[r, c]
+        if here <= 0.0:
+            break
+        best = (here, r, c)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr, cc = r + dr, c + dc
+                if (dr or dc) and 0 <= rr < rows and 0 <= cc < cols:
+                    value = distance_cells[rr, cc]
+                    if value < best[0]:
+                        best = (value, rr, cc)
+        if best[1:] == (r, c):  # a local minimum that is not the source: field not exact
+            break
+        r, c = best[1], best[2]
+        path.append((r, c))
+    return np.array(path[::-1], dtype=np.int64)
