@@ -1,0 +1,540 @@
+"""The occupancy grid the robot learns from its sonar ring (Szabo, section 2.1).
+
+Sensor interpretation, integration over time and the global grid of the paper follow
+Moravec & Elfes (1985) and Elfes (1989) in the log-odds form of Thrun, Burgard & Fox,
+*Probabilistic Robotics* (2005), Table 9.1 (``occupancy_grid_mapping``): every reading adds
+the log-odds of an inverse sensor model to each cell of its cone, which is Bayes' rule under
+the assumption that readings are independent given the map. The prior is 0 (p = 0.5).
+
+The inverse sonar model (:class:`InverseSonarModel`) for a reading ``d`` of a cone with apex
+at the sensor on the body edge:
+
+* cells inside the cone nearer than ``d`` get ``log_odds_free`` (the echo came from further
+  away, so nothing is there);
+* cells inside the cone whose distance lies in ``[d, d + band)`` get ``log_odds_occupied``
+  (something at the echo distance reflected; which cell of the arc is unknown, so the
+  whole arc gets the evidence);
+* a max-range reading (``d >= range_m``) clears the cone up to ``range_m`` with the weaker
+  ``log_odds_free_max_range`` and marks nothing occupied: no echo may also mean a specular
+  reflection off an oblique wall, so it is weaker evidence than a short reading.
+
+Log-odds are clamped to ``[log_odds_min, log_odds_max]`` so that a cell can still change its
+mind (a door that closes) after a bounded number of contrary readings. The cells under the
+robot's body are set to ``log_odds_min``: the robot stands there. A cell is *free* below
+``free_threshold``, *occupied* above ``occupied_threshold``, *unknown* in between.
+
+The update is one numba kernel that visits the bounding box of each cone and tests each cell
+centre for angle and distance; cells outside the map are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from toponav.errors import InvalidParameterError, OutOfMapError, require
+from toponav.frame import GridFrame
+from toponav.robot import RobotSpec, load_robot
+from toponav.types import Pose
+
+# Kernel status codes: the kernel cannot raise, so it reports and the caller raises.
+_OK = 0
+_BAD_RANGE = 1
+_POSE_OUTSIDE = 2
+
+
+@dataclass(frozen=True)
+class InverseSonarModel:
+    """Parameters of the inverse sonar model and of the cell classification.
+
+    Parameters
+    ----------
+    log_odds_free : float
+        Added to cells of a cone nearer than the echo (``< 0``).
+    log_odds_occupied : float
+        Added to cells of the band at the echo (``> 0``).
+    log_odds_free_max_range : float
+        Added to the cells of a cone whose reading is at max range (``<= 0``).
+    band_m : float
+        Radial width of the occupied band behind the echo distance. The kernel widens it to at
+        least ``sqrt(2)`` cells so that the cell holding the echo point is always hit.
+    log_odds_min, log_odds_max : float
+        Clamp limits; ``log_odds_min < free_threshold`` and ``log_odds_max > occupied_threshold``.
+    free_threshold, occupied_threshold : float
+        A cell is free when its log-odds is ``< free_threshold`` (``< 0``) and occupied when
+        ``> occupied_threshold`` (``> 0``); unknown otherwise. The defaults are
+        p < 0.4 and p > 0.6.
+    """
+
+    log_odds_free: float = -0.85
+    log_odds_occupied: float = 0.9
+    log_odds_free_max_range: float = -0.45
+    band_m: float = 0.01
+    log_odds_min: float = -4.0
+    log_odds_max: float = 4.0
+    free_threshold: float = -0.4054651081081644  # logit(0.4)
+    occupied_threshold: float = 0.4054651081081644  # logit(0.6)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "log_odds_free",
+            "log_odds_occupied",
+            "log_odds_free_max_range",
+            "band_m",
+            "log_odds_min",
+            "log_odds_max",
+            "free_threshold",
+            "occupied_threshold",
+        ):
+            value = getattr(self, name)
+            require(
+                isinstance(value, int | float) and math.isfinite(value),
+                f"InverseSonarModel.{name} must be a finite number, got {value!r}",
+            )
+        require(self.log_odds_free < 0, f"log_odds_free must be < 0, got {self.log_odds_free}")
+        require(
+            self.log_odds_occupied > 0,
+            f"log_odds_occupied must be > 0, got {self.log_odds_occupied}",
+        )
+        require(
+            self.log_odds_free_max_range <= 0,
+            f"log_odds_free_max_range must be <= 0, got {self.log_odds_free_max_range}",
+        )
+        require(self.band_m > 0, f"band_m must be > 0, got {self.band_m}")
+        require(
+            self.log_odds_min
+            < self.free_threshold
+            < 0
+            < self.occupied_threshold
+            < self.log_odds_max,
+            "need log_odds_min < free_threshold < 0 < occupied_threshold < log_odds_max, got "
+            f"{self.log_odds_min}, {self.free_threshold}, {self.occupied_threshold}, "
+            f"{self.log_odds_max}",
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
+    """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``)."""
+    rows, cols = lo.shape
+    res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
+    l_free, l_occ, l_maxr, band_m = p[6], p[7], p[8], p[9]
+    lo_min, lo_max, free_thr, occ_thr = p[10], p[11], p[12], p[13]
+    n = mount_rad.shape[0]
+    for k in range(n):
+        d = ranges_m[k]
+        if not (d >= 0.0) or math.isinf(d):  # also catches NaN
+            return _BAD_RANGE
+    # image coordinates (cells): u along columns, v along rows (row 0 at the top)
+    uc = (x_m - ox) / res
+    vc = rows - (y_m - oy) / res
+    if not (0.0 <= uc < cols and 0.0 <= vc < rows):
+        return _POSE_OUTSIDE
+    body_c = body_r / res
+    range_c = range_m / res
+    band_c = max(band_m / res, math.sqrt(2.0))
+    n_free = 0
+    n_occ = 0
+    # A cone narrower than one cell at full range would slip between cell centres.
+    half_ap = max(half_ap, math.atan(0.5 / max(range_c, 1.0)))
+    cos_h = math.cos(half_ap)
+    sin_h = math.sin(half_ap)
+    m = 0.5
+    for k in range(n):
+        phi = theta_rad + mount_rad[k]
+        du = math.cos(phi)
+        dv = -math.sin(phi)
+        su = uc + body_c * du
+        sv = vc + body_c * dv
+        d = ranges_m[k]
+        if d >= range_m:
+            free_end = range_c
+            reach = range_c
+            l_clear = l_maxr
+            echo = False
+        else:
+            free_end = d / res
+            reach = free_end + band_c
+            l_clear = l_free
+            echo = True
+        # In axis coordinates p = t a + s b (b = a turned by 90 degrees) the cone is
+        # |s| <= t tan(h), t > 0, |p| < reach. A cell counts when its inscribed disc (radius
+        # m = 1/2 cell) meets the cone, so the edges move out by m: |s| cos h - t sin h <= m,
+        # and t >= -m. Adjacent sensors sit apart on the rim, which would otherwise leave a
+        # strip less than a cell wide between neighbouring cones that no cone ever covers.
+        bu = -dv
+        bv = du
+        # Rows: the four corners of that trapezoid, cut at t = reach.
+        s_near = m * (1.0 - sin_h) / cos_h
+        s_far = (reach * sin_h + m) / cos_h
+        vmin = min(sv - m * dv - s_near * abs(bv), sv + reach * dv - s_far * abs(bv))
+        vmax = max(sv - m * dv + s_near * abs(bv), sv + reach * dv + s_far * abs(bv))
+        vmin = max(vmin, sv - reach)
+        vmax = min(vmax, sv + reach)
+        r0 = max(math.floor(vmin - 0.5), 0)
+        r1 = min(math.ceil(vmax - 0.5), rows - 1)
+        reach2 = reach * reach
+        free2 = free_end * free_end
+        # unit inward normals of the two edges, and of the back line t = -m
+        n1u = sin_h * du - cos_h * bu
+        n1v = sin_h * dv - cos_h * bv
+        n2u = sin_h * du + cos_h * bu
+        n2v = sin_h * dv + cos_h * bv
+        for r in range(r0, r1 + 1):
+            pv = r + 0.5 - sv
+            rest2 = reach2 - pv * pv
+            if rest2 <= 0.0:
+                continue
+            # The row meets the cone in one interval of pu (column-centre offset from the apex):
+            # the disc, then each half-plane nu * pu + nv * pv >= -m.
+            half = math.sqrt(rest2)
+            pu_lo = -half
+            pu_hi = half
+            empty = False
+            for nu, nv in ((n1u, n1v), (n2u, n2v), (du, dv)):
+                bound = (-m - nv * pv) / nu if abs(nu) > 1e-12 else 0.0
+                if nu > 1e-12:
+                    pu_lo = max(pu_lo, bound)
+                elif nu < -1e-12:
+                    pu_hi = min(pu_hi, bound)
+                elif nv * pv < -m:
+                    empty = True
+            if empty or pu_lo > pu_hi:
+                continue
+            c0 = max(math.ceil(pu_lo + su - 0.5), 0)
+            c1 = min(math.floor(pu_hi + su - 0.5), cols - 1)
+            free_rest2 = free2 - pv * pv
+            for c in range(c0, c1 + 1):
+                pu = c + 0.5 - su
+                old = lo[r, c]
+                if pu * pu < free_rest2:
+                    new = max(old + l_clear, lo_min)  # Bayes rule in log-odds, clamped
+                elif echo:
+                    new = min(old + l_occ, lo_max)
+                else:
+                    continue
+                lo[r, c] = new
+                n_free += int(new < free_thr) - int(old < free_thr)
+                n_occ += int(new > occ_thr) - int(old > occ_thr)
+    # The body stands here: every cell whose centre lies under it is free for certain.
+    body2 = body_c * body_c
+    r0 = max(math.floor(vc - body_c), 0)
+    r1 = min(math.floor(vc + body_c), rows - 1)
+    c0 = max(math.floor(uc - body_c), 0)
+    c1 = min(math.floor(uc + body_c), cols - 1)
+    for r in range(r0, r1 + 1):
+        pv = r + 0.5 - vc
+        for c in range(c0, c1 + 1):
+            pu = c + 0.5 - uc
+            if pu * pu + pv * pv < body2:
+                old = lo[r, c]
+                lo[r, c] = lo_min
+                n_free += 1 - int(old < free_thr)
+                n_occ -= int(old > occ_thr)
+    # The class counts are kept in locals during the loops (a store to `counts` there could
+    # alias `lo` for the compiler and forbid keeping values in registers).
+    counts[0] += n_free
+    counts[1] += n_occ
+    return _OK
+
+
+def _pack(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> NDArray[np.float64]:
+    return np.array(
+        [
+            frame.resolution_m,
+            frame.origin_xy_m[0],
+            frame.origin_xy_m[1],
+            robot.body_radius_m,
+            robot.sonar.range_m,
+            robot.sonar.aperture_rad / 2.0,
+            model.log_odds_free,
+            model.log_odds_occupied,
+            model.log_odds_free_max_range,
+            model.band_m,
+            model.log_odds_min,
+            model.log_odds_max,
+            model.free_threshold,
+            model.occupied_threshold,
+        ],
+        dtype=np.float64,
+    )
+
+
+class OccupancyGrid:
+    """A log-odds occupancy grid on the world's frame, updated from the sonar ring.
+
+    Parameters
+    ----------
+    frame : GridFrame
+        Resolution, origin and shape (use the world's frame).
+    robot : RobotSpec or str
+        The robot whose sonars feed the grid (a profile name is loaded).
+    model : InverseSonarModel
+        Inverse sensor model and classification thresholds.
+
+    Examples
+    --------
+    >>> from toponav.frame import GridFrame
+    >>> from toponav.types import Pose
+    >>> grid = OccupancyGrid(GridFrame((100, 100), 0.01), "khepera")
+    >>> grid.update(Pose(0.5, 0.5, 0.0), [0.15] * 24)
+    >>> bool(grid.free_mask()[50, 50]), grid.occupied_count()
+    (True, 0)
+    """
+
+    def __init__(
+        self,
+        frame: GridFrame,
+        robot: RobotSpec | str,
+        model: InverseSonarModel | None = None,
+    ) -> None:
+        if not isinstance(frame, GridFrame):
+            raise InvalidParameterError(f"frame must be a GridFrame, got {type(frame).__name__}")
+        if isinstance(robot, str):
+            robot = load_robot(robot)
+        if not isinstance(robot, RobotSpec):
+            raise InvalidParameterError(f"robot must be a RobotSpec, got {type(robot).__name__}")
+        model = InverseSonarModel() if model is None else model
+        if not isinstance(model, InverseSonarModel):
+            raise InvalidParameterError(
+                f"model must be an InverseSonarModel, got {type(model).__name__}"
+            )
+        self._frame = frame
+        self._robot = robot
+        self._model = model
+        self._lo = np.zeros(frame.shape, dtype=np.float64)
+        self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
+        self._params = _pack(frame, robot, model)
+        self._mount_rad = np.ascontiguousarray(robot.sonar.angles_rad(), dtype=np.float64)
+        self._n_sonars = robot.sonar.count
+        self.scans = 0
+
+    # -- construction helpers -------------------------------------------------------------
+    @classmethod
+    def from_log_odds(
+        cls,
+        frame: GridFrame,
+        robot: RobotSpec | str,
+        log_odds: ArrayLike,
+        model: InverseSonarModel | None = None,
+    ) -> OccupancyGrid:
+        """A grid holding a copy of ``log_odds`` (clamped to the model's limits)."""
+        grid = cls(frame, robot, model)
+        values = np.asarray(log_odds, dtype=np.float64)
+        if values.shape != frame.shape:
+            raise InvalidParameterError(
+                f"log_odds shape {values.shape} does not match frame shape {frame.shape}"
+            )
+        if not np.all(np.isfinite(values)):
+            raise InvalidParameterError("log_odds must be finite everywhere")
+        grid._lo[...] = np.clip(values, grid.model.log_odds_min, grid.model.log_odds_max)
+        grid._recount()
+        return grid
+
+    @classmethod
+    def from_masks(
+        cls,
+        frame: GridFrame,
+        robot: RobotSpec | str,
+        *,
+        free: ArrayLike,
+        occupied: ArrayLike,
+        model: InverseSonarModel | None = None,
+    ) -> OccupancyGrid:
+        """A grid that is certain about ``free`` and ``occupied`` cells, unknown elsewhere.
+
+        Free cells get ``log_odds_min``, occupied cells ``log_odds_max``; the masks must not
+        overlap.
+        """
+        free_b = np.asarray(free, dtype=bool)
+        occ_b = np.asarray(occupied, dtype=bool)
+        for name, mask in (("free", free_b), ("occupied", occ_b)):
+            if mask.shape != frame.shape:
+                raise InvalidParameterError(
+                    f"{name} mask shape {mask.shape} does not match frame shape {frame.shape}"
+                )
+        overlap = int(np.count_nonzero(free_b & occ_b))
+        if overlap:
+            raise InvalidParameterError(f"free and occupied masks overlap in {overlap} cells")
+        m = InverseSonarModel() if model is None else model
+        values = np.zeros(frame.shape)
+        values[free_b] = m.log_odds_min
+        values[occ_b] = m.log_odds_max
+        return cls.from_log_odds(frame, robot, values, m)
+
+    @classmethod
+    def from_probability(
+        cls,
+        frame: GridFrame,
+        robot: RobotSpec | str,
+        probability: ArrayLike,
+        model: InverseSonarModel | None = None,
+    ) -> OccupancyGrid:
+        """A grid whose cells have the given occupancy probabilities (clamped log-odds)."""
+        p = np.asarray(probability, dtype=np.float64)
+        if p.shape != frame.shape:
+            raise InvalidParameterError(
+                f"probability shape {p.shape} does not match frame shape {frame.shape}"
+            )
+        if not np.all((p >= 0.0) & (p <= 1.0)):
+            raise InvalidParameterError("probability must lie in [0, 1] everywhere")
+        with np.errstate(divide="ignore"):
+            values = np.log(p) - np.log1p(-p)
+        m = InverseSonarModel() if model is None else model
+        values = np.clip(values, m.log_odds_min, m.log_odds_max)
+        return cls.from_log_odds(frame, robot, values, m)
+
+    def copy(self) -> OccupancyGrid:
+        """An independent copy (same frame, robot, model, values and scan count)."""
+        other = OccupancyGrid(self._frame, self._robot, self._model)
+        other._lo[...] = self._lo
+        other._counts[...] = self._counts
+        other.scans = self.scans
+        return other
+
+    # -- the update -----------------------------------------------------------------------
+    def update(self, pose: Pose, ranges_m: ArrayLike) -> None:
+        """Integrate one sonar scan taken at ``pose`` (Bayes rule in log-odds).
+
+        Parameters
+        ----------
+        pose : Pose
+            True pose of the robot centre when the scan was taken.
+        ranges_m : array_like of float, shape (n_sonars,)
+            Echo distance per sonar from the body edge; ``>= range_m`` means no echo.
+
+        Raises
+        ------
+        InvalidParameterError
+            When ``ranges_m`` has the wrong length or holds negative / non-finite values.
+        OutOfMapError
+            When the robot centre lies outside the map.
+        """
+        ranges = ranges_m
+        if not (
+            isinstance(ranges, np.ndarray)
+            and ranges.dtype == np.float64
+            and ranges.ndim == 1
+            and ranges.flags.c_contiguous
+        ):
+            ranges = np.ascontiguousarray(ranges, dtype=np.float64)
+        if ranges.shape != (self._n_sonars,):
+            raise InvalidParameterError(
+                f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
+            )
+        status = _update_kernel(
+            self._lo,
+            self._counts,
+            self._params,
+            self._mount_rad,
+            ranges,
+            float(pose.x_m),
+            float(pose.y_m),
+            float(pose.theta_rad),
+        )
+        if status == _BAD_RANGE:
+            raise InvalidParameterError(
+                f"ranges_m must be finite and >= 0, got {np.array2string(ranges, precision=4)}"
+            )
+        if status == _POSE_OUTSIDE:
+            self._frame.require_point(pose.x_m, pose.y_m, name="pose")
+            raise OutOfMapError(f"pose ({pose.x_m}, {pose.y_m}) is outside the map")
+        self.scans += 1
+
+    # -- reading --------------------------------------------------------------------------
+    @property
+    def frame(self) -> GridFrame:
+        """The grid's geometry."""
+        return self._frame
+
+    @property
+    def robot(self) -> RobotSpec:
+        """The robot whose sonars feed the grid."""
+        return self._robot
+
+    @property
+    def model(self) -> InverseSonarModel:
+        """The inverse sensor model and thresholds."""
+        return self._model
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return self._frame.shape
+
+    @property
+    def log_odds(self) -> NDArray[np.float64]:
+        """Log-odds of occupancy per cell, shape (rows, cols); a read-only view."""
+        view = self._lo.view()
+        view.setflags(write=False)
+        return view
+
+    def probability(self) -> NDArray[np.float64]:
+        """Occupancy probability per cell, ``1 / (1 + exp(-log_odds))``."""
+        return 1.0 / (1.0 + np.exp(-self._lo))
+
+    def free_mask(self) -> NDArray[np.bool_]:
+        """Cells classified free (log-odds below ``free_threshold``)."""
+        return self._lo < self._model.free_threshold
+
+    def occupied_mask(self) -> NDArray[np.bool_]:
+        """Cells classified occupied (log-odds above ``occupied_threshold``)."""
+        return self._lo > self._model.occupied_threshold
+
+    def unknown_mask(self) -> NDArray[np.bool_]:
+        """Cells classified neither free nor occupied."""
+        return ~(self.free_mask() | self.occupied_mask())
+
+    def free_count(self) -> int:
+        """Number of free cells (kept up to date by the update; O(1))."""
+        return int(self._counts[0])
+
+    def occupied_count(self) -> int:
+        """Number of occupied cells (O(1))."""
+        return int(self._counts[1])
+
+    def known_count(self) -> int:
+        """Number of cells classified free or occupied (O(1))."""
+        return int(self._counts[0] + self._counts[1])
+
+    def _cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
+        self._frame.require_point(x_m, y_m, name="point")
+        row, col = self._frame.world_to_cell(x_m, y_m)
+        return int(row), int(col)
+
+    def log_odds_at(self, x_m: float, y_m: float) -> float:
+        """Log-odds of the cell holding world point ``(x_m, y_m)``; OutOfMapError outside."""
+        row, col = self._cell_of(x_m, y_m)
+        return float(self._lo[row, col])
+
+    def probability_at(self, x_m: float, y_m: float) -> float:
+        """Occupancy probability at world point ``(x_m, y_m)``; OutOfMapError outside."""
+        return float(1.0 / (1.0 + math.exp(-self.log_odds_at(x_m, y_m))))
+
+    def log_odds_at_cell(self, row: int, col: int) -> float:
+        """Log-odds of cell ``(row, col)``; OutOfMapError outside."""
+        self._frame.require_cell(row, col)
+        return float(self._lo[row, col])
+
+    def state_at(self, x_m: float, y_m: float) -> str:
+        """``"free"``, ``"occupied"`` or ``"unknown"`` at world point ``(x_m, y_m)``."""
+        value = self.log_odds_at(x_m, y_m)
+        if value < self._model.free_threshold:
+            return "free"
+        if value > self._model.occupied_threshold:
+            return "occupied"
+        return "unknown"
+
+    def _recount(self) -> None:
+        self._counts[0] = np.count_nonzero(self.free_mask())
+        self._counts[1] = np.count_nonzero(self.occupied_mask())
+
+    def __repr__(self) -> str:
+        return (
+            f"OccupancyGrid(shape={self.shape}, resolution_m={self._frame.resolution_m}, "
+            f"free={self.free_count()}, occupied={self.occupied_count()}, scans={self.scans})"
+        )
