@@ -1,0 +1,267 @@
+"""Behaviours shared by every explorer: sonar avoidance, heading control, progress watch.
+
+Szabo's robots combine a planner's direction with "an obstacle-avoidance behaviour" (section
+2.2) and a "normal move" that drives "straight ahead ... and also ensures obstacle avoidance
+motion in case of necessity" (section 3.4). These are the pieces they share, as plain
+functions on scalars and the range array, cheap enough to run every 32 ms simulator step:
+
+- :func:`avoidance_vector`: a repulsive vector in the robot frame from the sonar ranges
+  (a potential-field term in the style of Khatib 1986 / Braitenberg vehicles);
+- :func:`heading_command`: turn towards a heading, then drive, within the wheel limits,
+  slowing when the turn is hard or something is close in front;
+- :class:`ProgressMonitor` and :func:`observe_progress`: has exploration advanced lately?
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from toponav.errors import require
+from toponav.robot import RobotSpec
+from toponav.types import Command
+
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, eq=False)
+class SonarGeometry:
+    """Mount directions of the sonar ring, precomputed once per robot.
+
+    Attributes
+    ----------
+    cos_a, sin_a : ndarray of float64, shape (count,)
+        Cosine and sine of each sonar's angle relative to the heading.
+    range_m : float
+        Maximum range (from the body edge).
+    """
+
+    cos_a: NDArray[np.float64]
+    sin_a: NDArray[np.float64]
+    range_m: float
+
+
+def sonar_geometry(robot: RobotSpec) -> SonarGeometry:
+    """The :class:`SonarGeometry` of ``robot``'s ring."""
+    angles = robot.sonar.angles_rad()
+    return SonarGeometry(
+        cos_a=np.ascontiguousarray(np.cos(angles)),
+        sin_a=np.ascontiguousarray(np.sin(angles)),
+        range_m=float(robot.sonar.range_m),
+    )
+
+
+@njit(cache=True)
+def _avoid_kernel(ranges, cos_a, sin_a, influence_m, front_cos):  # pragma: no cover - compiled
+    ax = 0.0
+    ay = 0.0
+    front = np.inf
+    for k in range(ranges.shape[0]):
+        r = ranges[k]
+        if r < influence_m:
+            w = (influence_m - r) / influence_m
+            w = w * w
+            ax -= w * cos_a[k]
+            ay -= w * sin_a[k]
+        if cos_a[k] >= front_cos and r < front:
+            front = r
+    return ax, ay, front
+
+
+def avoidance_vector(
+    ranges_m: NDArray[np.float64],
+    geometry: SonarGeometry,
+    *,
+    influence_m: float,
+    front_half_angle_rad: float = math.radians(35.0),
+) -> tuple[float, float, float]:
+    """Repulsive vector from the sonar ranges, in the robot frame, and the front clearance.
+
+    Each sonar whose echo is nearer than ``influence_m`` pushes away from its direction
+    with weight ``((influence - range) / influence) ** 2`` (0 at the edge of influence, 1 at
+    contact), so near echoes dominate and far ones fade smoothly.
+
+    Parameters
+    ----------
+    ranges_m : ndarray of float64, shape (count,)
+        The latest ranges (from the body edge).
+    geometry : SonarGeometry
+        From :func:`sonar_geometry`.
+    influence_m : float
+        Echoes at or beyond this distance exert no push.
+    front_half_angle_rad : float
+        Sonars within this angle of the heading make up the front sector.
+
+    Returns
+    -------
+    (ax, ay, front_m) : tuple of float
+        Push along the heading (``ax``, negative = backwards) and to the left (``ay``);
+        nearest echo in the front sector (``inf`` if that sector has no sonar).
+    """
+    ax, ay, front = _avoid_kernel(
+        ranges_m, geometry.cos_a, geometry.sin_a, influence_m, math.cos(front_half_angle_rad)
+    )
+    return float(ax), float(ay), float(front)
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """``angle_rad`` wrapped to ``[-pi, pi)``."""
+    return (angle_rad + math.pi) % _TWO_PI - math.pi
+
+
+@dataclass(frozen=True)
+class DriveParams:
+    """Gains and thresholds of :func:`heading_command`.
+
+    Parameters
+    ----------
+    turn_gain_per_s : float
+        Turn rate per radian of heading error (proportional control).
+    turn_in_place_rad : float
+        Heading errors larger than this turn on the spot (no forward speed).
+    speed_fraction : float
+        Cruise speed as a fraction of the robot's top speed.
+    stop_distance_m : float
+        Front echo at which forward speed reaches 0.
+    slow_distance_m : float
+        Front echo below which forward speed starts to drop (linearly to ``stop``).
+    """
+
+    turn_gain_per_s: float = 4.0
+    turn_in_place_rad: float = math.radians(60.0)
+    speed_fraction: float = 1.0
+    stop_distance_m: float = 0.01
+    slow_distance_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        require(
+            self.turn_gain_per_s > 0, f"turn_gain_per_s must be > 0, got {self.turn_gain_per_s}"
+        )
+        require(
+            0 < self.turn_in_place_rad <= math.pi,
+            f"turn_in_place_rad must be in (0, pi], got {self.turn_in_place_rad}",
+        )
+        require(
+            0 < self.speed_fraction <= 1,
+            f"speed_fraction must be in (0, 1], got {self.speed_fraction}",
+        )
+        require(
+            0 <= self.stop_distance_m < self.slow_distance_m,
+            "need 0 <= stop_distance_m < slow_distance_m, got "
+            f"{self.stop_distance_m} and {self.slow_distance_m}",
+        )
+
+
+def heading_command(
+    theta_rad: float,
+    desired_heading_rad: float,
+    robot: RobotSpec,
+    params: DriveParams,
+    *,
+    front_m: float = math.inf,
+) -> Command:
+    """Turn towards a heading, then drive: a differential-drive command within the limits.
+
+    The turn rate is proportional to the heading error, capped at the in-place limit; the
+    forward speed falls with ``cos(error) ** 2`` (0 beyond ``turn_in_place_rad``) and with
+    the front clearance, and is then capped so that neither wheel exceeds its limit given
+    the turn rate (turning has priority: it is what gets the robot out of trouble).
+
+    Parameters
+    ----------
+    theta_rad : float
+        Current heading.
+    desired_heading_rad : float
+        Heading to reach.
+    robot : RobotSpec
+        Supplies top speed, top turn rate and axle length.
+    params : DriveParams
+        Gains and thresholds.
+    front_m : float
+        Nearest echo ahead (see :func:`avoidance_vector`).
+
+    Returns
+    -------
+    Command
+        ``v_mps`` in ``[0, max_speed]``, ``omega_radps`` within the turn limit, and
+        ``|v| + |omega| * axle / 2 <= max_speed`` (both wheels within their limit).
+    """
+    err = (desired_heading_rad - theta_rad + math.pi) % _TWO_PI - math.pi
+    w_max = robot.max_turn_rate_radps
+    omega = params.turn_gain_per_s * err
+    omega = max(-w_max, min(w_max, omega))
+    v_top = robot.max_speed_mps
+    if abs(err) >= params.turn_in_place_rad:
+        v = 0.0
+    else:
+        ce = math.cos(err)
+        v = v_top * params.speed_fraction * ce * ce
+    if front_m < params.slow_distance_m:
+        span = params.slow_distance_m - params.stop_distance_m
+        v *= max(0.0, (front_m - params.stop_distance_m) / span)
+    v = min(v, v_top - abs(omega) * robot.axle_length_m * 0.5)
+    return Command(max(0.0, v), omega)
+
+
+@dataclass(frozen=True)
+class ProgressMonitor:
+    """Memory of the last time exploration advanced.
+
+    Attributes
+    ----------
+    last_progress_s : float
+        Simulated time of the last progress.
+    known_cells : int
+        Known-cell count at that time.
+    best_cost : float
+        Lowest cost-to-goal seen since the known count last grew (``inf`` if none).
+    """
+
+    last_progress_s: float = 0.0
+    known_cells: int = -1
+    best_cost: float = math.inf
+
+
+def observe_progress(
+    monitor: ProgressMonitor,
+    t_s: float,
+    known_cells: int,
+    cost_to_goal: float = math.inf,
+    *,
+    min_new_cells: int = 1,
+    min_cost_drop: float = 1.0,
+) -> ProgressMonitor:
+    """Update a :class:`ProgressMonitor`: progress is new map, or getting nearer the goal.
+
+    Driving a long way through known space to a far frontier adds no map but lowers the
+    cost-to-goal; pacing back and forth does neither, and a frozen robot does neither.
+
+    Parameters
+    ----------
+    monitor : ProgressMonitor
+        The previous state.
+    t_s : float
+        Simulated time now.
+    known_cells : int
+        Number of cells the grid has classified.
+    cost_to_goal : float
+        The planner's cost from the robot to its goal (any unit; ``inf`` when unknown).
+    min_new_cells : int
+        Known-cell growth that counts as progress.
+    min_cost_drop : float
+        Drop below the best cost-to-goal that counts as progress.
+
+    Returns
+    -------
+    ProgressMonitor
+        The new state; ``t_s - result.last_progress_s`` is the time without progress.
+    """
+    if known_cells >= monitor.known_cells + min_new_cells:
+        return ProgressMonitor(t_s, known_cells, cost_to_goal)
+    if cost_to_goal <= monitor.best_cost - min_cost_drop:
+        return ProgressMonitor(t_s, monitor.known_cells, cost_to_goal)
+    return monitor

@@ -1,0 +1,382 @@
+"""The value-iteration cost matrix: cost of travelling to the nearest unexplored cell.
+
+Szabo (section 2.2, Fig. 4) computes a cost matrix "iteratively and after convergence for
+every occupancy grid cell the cost of travelling to an unexplored grid cell from the actual
+cell is given". We keep that algorithm: value iteration on the deterministic shortest-path
+Bellman equation ``V(s) = min_n (step(s, n) + V(n))`` with ``V = 0`` on the goals, solved by
+Gauss-Seidel raster sweeps (forward, then backward, alternating) until a sweep changes
+nothing. The fixed point is the exact 8-connected shortest-path distance (moves cost 1 and
+sqrt 2 cells), which :func:`exact_cost_field` computes independently with Dijkstra
+(``scipy.sparse.csgraph``) for the tests and the benchmark.
+
+The field lives on the robot's *configuration space* over the known map: cells where the
+body disc (plus a clearance) covers only cells the grid calls free. Goals are the
+configuration-space cells from which a *frontier* cell (unknown, next to known free space)
+lies within ``goal_radius_cells`` with no known-occupied cell on the straight line between:
+standing there, the sonars (which start at the body edge) can see the frontier. A frontier
+that no configuration-space cell sees is not a goal: an unreachable pocket never attracts
+the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from toponav.errors import require
+
+_SQRT2 = math.sqrt(2.0)
+
+
+@dataclass(frozen=True, eq=False)
+class CostField:
+    """One computed cost matrix and the masks it was computed on.
+
+    Attributes
+    ----------
+    cost : ndarray of float64, shape (rows, cols)
+        Cells to the nearest goal (``inf`` outside configuration space or where no goal is
+        reachable); multiply by the resolution for metres.
+    passable : ndarray of bool
+        Configuration space: cells the body centre may occupy.
+    goal : ndarray of bool
+        Configuration-space cells that see a frontier cell (cost 0).
+    frontier : ndarray of bool
+        Unknown cells 8-adjacent to known free cells (whether or not any goal sees them).
+    sweeps : int
+        Raster sweeps until convergence, the last (unchanged) one included.
+    """
+
+    cost: NDArray[np.float64]
+    passable: NDArray[np.bool_]
+    goal: NDArray[np.bool_]
+    frontier: NDArray[np.bool_]
+    sweeps: int
+
+
+def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Row and column offsets of the cells whose centres lie within ``radius_cells``.
+
+    Parameters
+    ----------
+    radius_cells : float
+        Disc radius in cells (centre to centre), ``>= 0``.
+
+    Returns
+    -------
+    (dr, dc) : tuple of ndarray of int64
+        Offsets, the centre ``(0, 0)`` included.
+    """
+    require(
+        math.isfinite(radius_cells) and radius_cells >= 0,
+        f"radius_cells must be >= 0, got {radius_cells}",
+    )
+    n = math.floor(radius_cells)
+    dr, dc = np.mgrid[-n : n + 1, -n : n + 1]
+    keep = dr * dr + dc * dc <= radius_cells * radius_cells + 1e-9
+    return dr[keep].astype(np.int64), dc[keep].astype(np.int64)
+
+
+@njit(cache=True)
+def _sweep_kernel(passable, cost, max_sweeps):  # pragma: no cover - compiled
+    """Gauss-Seidel raster sweeps over all 8 neighbours until nothing changes."""
+    rows, cols = cost.shape
+    diag = math.sqrt(2.0)
+    sweeps = 0
+    while sweeps < max_sweeps:
+        changed = False
+        forward = sweeps % 2 == 0
+        for i in range(rows):
+            r = i if forward else rows - 1 - i
+            for j in range(cols):
+                c = j if forward else cols - 1 - j
+                if not passable[r, c]:
+                    continue
+                v = cost[r, c]
+                if v == 0.0:
+                    continue
+                for dr in (-1, 0, 1):
+                    rr = r + dr
+                    if rr < 0 or rr >= rows:
+                        continue
+                    for dc in (-1, 0, 1):
+                        cc = c + dc
+                        if (dr == 0 and dc == 0) or cc < 0 or cc >= cols:
+                            continue
+                        if not passable[rr, cc]:
+                            continue
+                        step = diag if (dr != 0 and dc != 0) else 1.0
+                        cand = cost[rr, cc] + step
+                        v = min(v, cand)
+                if v < cost[r, c]:
+                    cost[r, c] = v
+                    changed = True
+        sweeps += 1
+        if not changed:
+            break
+    return sweeps
+
+
+@njit(cache=True)
+def _erode_kernel(free, dr, dc, out):  # pragma: no cover - compiled
+    """``out`` = free cells with no non-free cell (or the map outside) within the offsets."""
+    rows, cols = free.shape
+    for r in range(rows):
+        for c in range(cols):
+            out[r, c] = free[r, c]
+    # Only blocked cells bordering free space matter: the nearest blocked cell to any free
+    # cell has a free neighbour (the one a step towards that cell).
+    for r in range(-1, rows + 1):
+        for c in range(-1, cols + 1):
+            inside = 0 <= r < rows and 0 <= c < cols
+            if inside and free[r, c]:
+                continue
+            border = False
+            for er in (-1, 0, 1):
+                for ec in (-1, 0, 1):
+                    rr = r + er
+                    cc = c + ec
+                    if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc]:
+                        border = True
+            if not border:
+                continue
+            for k in range(dr.shape[0]):
+                rr = r + dr[k]
+                cc = c + dc[k]
+                if 0 <= rr < rows and 0 <= cc < cols:
+                    out[rr, cc] = False
+
+
+@njit(cache=True)
+def _line_blocked(occupied, r0, c0, r1, c1):  # pragma: no cover - compiled
+    """Whether an occupied cell lies on the segment between two cell centres.
+
+    Exact cell traversal (Amanatides-Woo) of the centre-to-centre segment; where it passes
+    exactly through a cell corner both side cells are tested, so diagonal walls do not leak.
+    """
+    dr = r1 - r0
+    dc = c1 - c0
+    r = r0
+    c = c0
+    step_r = 1 if dr > 0 else -1
+    step_c = 1 if dc > 0 else -1
+    nr = abs(dr)
+    nc = abs(dc)
+    # Crossings are compared in integer units: row boundary k at t = (2k + 1) / (2 nr).
+    ir = 0
+    ic = 0
+    while ir < nr or ic < nc:
+        # Compare (2 ir + 1) / nr with (2 ic + 1) / nc without division.
+        lhs = (2 * ir + 1) * nc
+        rhs = (2 * ic + 1) * nr
+        if ic >= nc or (ir < nr and lhs < rhs):
+            r += step_r
+            ir += 1
+        elif ir >= nr or rhs < lhs:
+            c += step_c
+            ic += 1
+        else:
+            if occupied[r + step_r, c] or occupied[r, c + step_c]:
+                return True
+            r += step_r
+            c += step_c
+            ir += 1
+            ic += 1
+        if occupied[r, c]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _goal_kernel(passable, frontier, occupied, dr, dc, goal):  # noqa: PLR0917  # pragma: no cover
+    """Mark passable cells that see a frontier cell within the offsets."""
+    rows, cols = passable.shape
+    for r in range(rows):
+        for c in range(cols):
+            if not frontier[r, c]:
+                continue
+            for k in range(dr.shape[0]):
+                rr = r + dr[k]
+                cc = c + dc[k]
+                if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                    continue
+                if not passable[rr, cc] or goal[rr, cc]:
+                    continue
+                if not _line_blocked(occupied, rr, cc, r, c):
+                    goal[rr, cc] = True
+
+
+@njit(cache=True)
+def _frontier_kernel(free, unknown, ignored, out):  # pragma: no cover - compiled
+    """Unknown cells (not ignored) with a free 8-neighbour."""
+    rows, cols = free.shape
+    for r in range(rows):
+        for c in range(cols):
+            hit = False
+            if unknown[r, c] and not ignored[r, c]:
+                for er in (-1, 0, 1):
+                    for ec in (-1, 0, 1):
+                        rr = r + er
+                        cc = c + ec
+                        if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc]:
+                            hit = True
+            out[r, c] = hit
+
+
+def configuration_space(free: NDArray[np.bool_], radius_cells: float) -> NDArray[np.bool_]:
+    """Cells where a disc of ``radius_cells`` covers only ``free`` cells.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (rows, cols)
+        Known free cells; everything else, and the outside of the map, blocks.
+    radius_cells : float
+        Body radius plus clearance, in cells (cell centres within it must be free).
+
+    Returns
+    -------
+    ndarray of bool
+        The configuration space (a subset of ``free``).
+    """
+    free = np.ascontiguousarray(free, dtype=np.bool_)
+    dr, dc = disc_offsets(radius_cells)
+    out = np.empty_like(free)
+    _erode_kernel(free, dr, dc, out)
+    return out
+
+
+def sweep_cost_field(
+    passable: NDArray[np.bool_], goal: NDArray[np.bool_], *, max_sweeps: int = 10_000
+) -> tuple[NDArray[np.float64], int]:
+    """Value iteration by Gauss-Seidel raster sweeps: the paper's cost matrix.
+
+    Parameters
+    ----------
+    passable : ndarray of bool, shape (rows, cols)
+        Cells that may be entered.
+    goal : ndarray of bool, shape (rows, cols)
+        Goal cells (cost 0); only those that are passable count.
+    max_sweeps : int
+        Safety limit (a converged field never needs more than the number of cells).
+
+    Returns
+    -------
+    cost : ndarray of float64
+        Shortest 8-connected path length in cells to the nearest goal; ``inf`` where none is
+        reachable or the cell is not passable.
+    sweeps : int
+        Sweeps performed, the final sweep that changed nothing included.
+    """
+    passable = np.ascontiguousarray(passable, dtype=np.bool_)
+    goal = np.asarray(goal, dtype=np.bool_)
+    require(passable.ndim == 2, f"passable must be 2-D, got shape {passable.shape}")
+    require(
+        goal.shape == passable.shape,
+        f"goal shape {goal.shape} must equal passable shape {passable.shape}",
+    )
+    require(max_sweeps >= 1, f"max_sweeps must be >= 1, got {max_sweeps}")
+    cost = np.full(passable.shape, np.inf)
+    cost[goal & passable] = 0.0
+    sweeps = _sweep_kernel(passable, cost, int(max_sweeps))
+    return cost, int(sweeps)
+
+
+def exact_cost_field(passable: NDArray[np.bool_], goal: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """The same field by Dijkstra's algorithm (``scipy.sparse.csgraph``): the reference.
+
+    Parameters
+    ----------
+    passable, goal : ndarray of bool, shape (rows, cols)
+        As for :func:`sweep_cost_field`.
+
+    Returns
+    -------
+    ndarray of float64
+        Exact 8-connected shortest path lengths in cells (``inf`` where unreachable).
+    """
+    passable = np.asarray(passable, dtype=bool)
+    goal = np.asarray(goal, dtype=bool) & passable
+    rows, cols = passable.shape
+    index = np.arange(rows * cols).reshape(rows, cols)
+    src_list, dst_list, w_list = [], [], []
+    for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
+        r0, r1 = max(0, -dr), rows - max(0, dr)
+        c0, c1 = max(0, -dc), cols - max(0, dc)
+        a = passable[r0:r1, c0:c1] & passable[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+        src_list.append(index[r0:r1, c0:c1][a])
+        dst_list.append(index[r0 + dr : r1 + dr, c0 + dc : c1 + dc][a])
+        w_list.append(np.full(int(a.sum()), _SQRT2 if dr and dc else 1.0))
+    src = np.concatenate(src_list)
+    dst = np.concatenate(dst_list)
+    w = np.concatenate(w_list)
+    graph = coo_matrix((w, (src, dst)), shape=(rows * cols, rows * cols)).tocsr()
+    out = np.full(rows * cols, np.inf)
+    sources = index[goal]
+    if sources.size:
+        out = dijkstra(graph, directed=False, indices=sources, min_only=True)
+    out = np.asarray(out, dtype=float).reshape(rows, cols)
+    out[~passable] = np.inf
+    return out
+
+
+def cost_to_unexplored(
+    free: NDArray[np.bool_],
+    unknown: NDArray[np.bool_],
+    *,
+    body_radius_cells: float,
+    goal_radius_cells: float,
+    occupied: NDArray[np.bool_] | None = None,
+    ignored: NDArray[np.bool_] | None = None,
+) -> CostField:
+    """The paper's cost matrix on a partly explored grid.
+
+    Parameters
+    ----------
+    free, unknown : ndarray of bool, shape (rows, cols)
+        The grid's known-free and unknown cells.
+    body_radius_cells : float
+        Body radius plus clearance in cells: the configuration-space erosion.
+    goal_radius_cells : float
+        A configuration-space cell is a goal when a frontier cell lies within this distance
+        (centre to centre) in a straight line free of ``occupied`` cells.
+    occupied : ndarray of bool, optional
+        Cells that block the line of sight to a frontier; default ``~free & ~unknown``.
+    ignored : ndarray of bool, optional
+        Unknown cells given up on (never frontiers).
+
+    Returns
+    -------
+    CostField
+        Field, masks, and the number of sweeps.
+    """
+    free = np.ascontiguousarray(free, dtype=np.bool_)
+    unknown = np.ascontiguousarray(unknown, dtype=np.bool_)
+    require(
+        free.shape == unknown.shape,
+        f"unknown shape {unknown.shape} must equal free shape {free.shape}",
+    )
+    require(
+        goal_radius_cells >= body_radius_cells,
+        f"goal_radius_cells ({goal_radius_cells}) must be >= body_radius_cells "
+        f"({body_radius_cells})",
+    )
+    if occupied is None:
+        occupied = ~free & ~unknown
+    occupied = np.ascontiguousarray(occupied, dtype=np.bool_)
+    ignored_arr = (
+        np.zeros_like(free) if ignored is None else np.ascontiguousarray(ignored, dtype=np.bool_)
+    )
+    passable = configuration_space(free, body_radius_cells)
+    frontier = np.empty_like(free)
+    _frontier_kernel(free, unknown, ignored_arr, frontier)
+    goal = np.zeros_like(free)
+    dr, dc = disc_offsets(goal_radius_cells)
+    _goal_kernel(passable, frontier, occupied, dr, dc, goal)
+    cost, sweeps = sweep_cost_field(passable, goal)
+    return CostField(cost=cost, passable=passable, goal=goal, frontier=frontier, sweeps=sweeps)
