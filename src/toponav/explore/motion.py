@@ -1,0 +1,220 @@
+"""Motion primitives of the topological explorer: node-to-node following and the normal move.
+
+Pure functions of the pose, the sonar ranges and a few parameters; the explorer keeps the
+only state (which waypoint is next, which way the robot is turning away from an obstacle).
+
+- :func:`follow_step` is the paper's "turn to the next node of the graph in the list and move
+  directly ahead" (Szabo 3.4): turn in place while the heading error is large, then drive
+  straight with a small proportional correction, node by node.
+- :func:`normal_move` is the paper's *normal move* behaviour: straight ahead "en plein air",
+  turning away when the sonars see an obstacle ahead.
+- :func:`sonar_travel_m` turns an echo into the distance the body can still drive along its
+  heading. An echo only comes back when the ray meets the surface within the incidence limit
+  (22.5 degrees in Webots), so the echoing surface is close to perpendicular to the ray: the
+  body, moving along its heading, meets that plane after ``d / cos(phi)`` (``d`` the echo
+  distance from the body edge, ``phi`` the sonar's angle off the heading). This also catches a
+  wall approached at a shallow angle, which the front sonars do not see at all.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toponav.explore.behaviours import (
+    DriveParams,
+    SonarGeometry,
+    avoidance_vector,
+    heading_command,
+    wrap_angle,
+)
+from toponav.robot import RobotSpec
+from toponav.types import Command, Pose
+
+__all__ = [
+    "FollowParams",
+    "NormalMoveParams",
+    "SonarGeometry",
+    "follow_step",
+    "limit_command",
+    "normal_move",
+    "sonar_travel_m",
+    "wrap_angle",
+]
+
+
+def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command:
+    """A command whose wheel speeds stay within the robot's limits, keeping the turn rate.
+
+    The turn rate is clamped first; the forward speed then gets what is left of the wheel
+    budget, so a clamped command still turns the way it was asked (the simulator would
+    otherwise clip each wheel and change the curvature).
+    """
+    v_max = robot.max_speed_mps
+    half_axle = robot.axle_length_m / 2.0
+    omega = max(-robot.max_turn_rate_radps, min(robot.max_turn_rate_radps, omega_radps))
+    budget = max(v_max - abs(omega) * half_axle, 0.0)
+    v = max(-budget, min(budget, v_mps))
+    return Command(v, omega)
+
+
+def sonar_travel_m(
+    ranges_m: NDArray[np.float64], geometry: SonarGeometry, *, max_angle_rad: float
+) -> float:
+    """Distance the body can drive along its heading before meeting an echoing surface.
+
+    Echoes of sonars more than ``max_angle_rad`` off the heading are ignored; without any
+    echo the result is ``inf``. See the module docstring for the plane model.
+    """
+    cos_limit = math.cos(max_angle_rad)
+    hit = (ranges_m < geometry.range_m) & (geometry.cos_a > cos_limit)
+    if not hit.any():
+        return math.inf
+    return float(np.min(ranges_m[hit] / geometry.cos_a[hit]))
+
+
+@dataclass(frozen=True)
+class FollowParams:
+    """Tuning of :func:`follow_step`.
+
+    Parameters
+    ----------
+    arrive_tolerance_m : float
+        A waypoint is reached when the robot centre is this close.
+    turn_in_place_rad : float
+        Above this heading error the robot turns on the spot before driving.
+    heading_gain_per_s : float
+        Proportional gain from heading error (rad) to turn rate (rad/s).
+    block_distance_m : float
+        A sonar echo ahead (within ``block_angle_rad`` of the heading) closer than this,
+        measured as drivable distance (:func:`sonar_travel_m`), and closer than the waypoint,
+        means the path is blocked.
+    block_angle_rad : float
+        Half-angle of the sector of sonars that can block the path.
+    """
+
+    arrive_tolerance_m: float = 0.012
+    turn_in_place_rad: float = 0.3
+    heading_gain_per_s: float = 4.0
+    block_distance_m: float = 0.03
+    block_angle_rad: float = math.radians(50.0)
+
+
+def follow_step(
+    waypoints_xy_m: tuple[tuple[float, float], ...],
+    index: int,
+    pose: Pose,
+    ranges_m: NDArray[np.float64],
+    *,
+    robot: RobotSpec,
+    geometry: SonarGeometry,
+    params: FollowParams,
+) -> tuple[int, Command, str]:
+    """One control step of driving node by node along ``waypoints_xy_m``.
+
+    Returns
+    -------
+    index : int
+        The next waypoint still to reach (``len(waypoints)`` once all are reached).
+    command : Command
+        The wheel command (zero when arrived or blocked).
+    event : {"driving", "arrived", "blocked"}
+        ``blocked`` when the sonars see an obstacle on the straight segment ahead.
+    """
+    while index < len(waypoints_xy_m):
+        tx, ty = waypoints_xy_m[index]
+        dist = math.hypot(tx - pose.x_m, ty - pose.y_m)
+        if dist > params.arrive_tolerance_m:
+            break
+        index += 1
+    else:
+        return index, Command(0.0, 0.0), "arrived"
+    heading = math.atan2(ty - pose.y_m, tx - pose.x_m)
+    if abs(wrap_angle(heading - pose.theta_rad)) <= params.turn_in_place_rad:
+        travel = sonar_travel_m(ranges_m, geometry, max_angle_rad=params.block_angle_rad)
+        if travel < params.block_distance_m and travel < dist:
+            return index, Command(0.0, 0.0), "blocked"
+    drive = DriveParams(
+        turn_gain_per_s=params.heading_gain_per_s, turn_in_place_rad=params.turn_in_place_rad
+    )
+    return index, heading_command(pose.theta_rad, heading, robot, drive), "driving"
+
+
+@dataclass(frozen=True)
+class NormalMoveParams:
+    """Tuning of :func:`normal_move`.
+
+    Parameters
+    ----------
+    avoid_distance_m : float
+        Below this drivable distance ahead (:func:`sonar_travel_m`) the robot turns on the
+        spot away from the obstacle.
+    clear_distance_m : float
+        It keeps turning until the drivable distance exceeds this (hysteresis, so that it
+        does not dither between driving and turning).
+    slow_distance_m : float
+        Below this drivable distance it slows down proportionally.
+    side_distance_m : float
+        Influence distance of the shared avoidance term
+        (:func:`toponav.explore.behaviours.avoidance_vector`): nearer echoes push away.
+    side_gain_radps : float
+        Turn rate per radian of the angle between the heading and the pushed heading.
+    sector_rad : float
+        Half-angle of the sonars that count for the drivable distance.
+    """
+
+    avoid_distance_m: float = 0.035
+    clear_distance_m: float = 0.07
+    slow_distance_m: float = 0.08
+    side_distance_m: float = 0.04
+    side_gain_radps: float = 2.0
+    sector_rad: float = math.radians(80.0)
+
+
+def normal_move(
+    ranges_m: NDArray[np.float64],
+    robot: RobotSpec,
+    geometry: SonarGeometry,
+    params: NormalMoveParams,
+    turn_sign: int,
+) -> tuple[Command, int]:
+    """The normal-move behaviour: straight ahead, turning away from what the sonars see.
+
+    Parameters
+    ----------
+    ranges_m : ndarray
+        The latest sonar ranges.
+    robot, geometry : RobotSpec, SonarGeometry
+        The robot and its sonar directions.
+    params : NormalMoveParams
+        Distances and gains.
+    turn_sign : int
+        ``0`` when driving; ``+1`` / ``-1`` while turning on the spot counter-clockwise /
+        clockwise (kept until the way ahead is clear again).
+
+    Returns
+    -------
+    command : Command
+    turn_sign : int
+        The new turning state.
+    """
+    travel = sonar_travel_m(ranges_m, geometry, max_angle_rad=params.sector_rad)
+    if turn_sign != 0:
+        if travel > params.clear_distance_m:
+            turn_sign = 0
+        else:
+            return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
+    if travel < params.avoid_distance_m:
+        # Turn towards the side whose sonars report more room (left = positive angles).
+        left = float(np.sum(np.minimum(ranges_m, geometry.range_m) * (geometry.sin_a > 0)))
+        right = float(np.sum(np.minimum(ranges_m, geometry.range_m) * (geometry.sin_a < 0)))
+        turn_sign = 1 if left >= right else -1
+        return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
+    # The shared avoidance term: a push away from near echoes, added to the heading.
+    ax, ay, _front = avoidance_vector(ranges_m, geometry, influence_m=params.side_distance_m)
+    omega = params.side_gain_radps * math.atan2(ay, max(1.0 + ax, 0.05))
+    slow = min(1.0, max(0.3, travel / params.slow_distance_m))
+    return limit_command(robot.max_speed_mps * slow, omega, robot), 0
