@@ -1,0 +1,314 @@
+"""Tables and files of a sweep: the paper's Tables 1 and 2 beside ours, and a CSV of all rows.
+
+Table 1 of Szabo's paper gives the mean simulated exploration time (minutes) per arena and
+method over five attempts; Table 2 the number of entities each method handles (cost-matrix
+cells against graph nodes). :func:`summarize` groups stored trials by arena and planner,
+:func:`table1_markdown` and :func:`table2_markdown` lay them out beside the paper's numbers,
+and :func:`write_report` writes ``table1.md``, ``table2.md``, ``results.csv`` and the figures
+(:mod:`toponav.plot.experiment`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from toponav.experiment.store import TrialRow
+
+#: Table 1 of the paper: minutes (value iteration, topological graph).
+PAPER_TABLE1: dict[str, tuple[float, float]] = {
+    "open-room": (8.0, 6.4),
+    "radial-maze": (6.3, 6.0),
+    "office": (20.0, 12.4),
+    "maze": (22.0, 14.5),
+    "aaai": (14.0, 11.7),
+}
+#: Table 2 of the paper: (cost-matrix pixels, graph nodes).
+PAPER_TABLE2: dict[str, tuple[int, int]] = {
+    "open-room": (12800, 50),
+    "radial-maze": (11600, 20),
+    "office": (28900, 110),
+    "maze": (28900, 120),
+    "aaai": (23700, 105),
+}
+ARENA_TITLES: dict[str, str] = {
+    "open-room": "Open room",
+    "radial-maze": "Radial",
+    "office": "Office",
+    "maze": "Maze",
+    "aaai": "AAAI contest",
+}
+PLANNER_ORDER = ("value-iteration", "topological", "frontier")
+
+CSV_FIELDS = (
+    "key", "world", "planner", "seed", "start_x_m", "start_y_m", "start_theta_rad",
+    "trial_status", "status", "reason", "sim_time_s", "t90_s", "t99_s", "coverage",
+    "path_length_m", "collisions", "lower_bound_s", "grid_cells", "graph_nodes",
+    "graph_edges", "decisions", "planning_wall_s", "wall_time_s", "real_time_factor",
+    "version", "error",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class CellSummary:
+    """The trials of one arena and planner, summarised.
+
+    Attributes
+    ----------
+    world, planner : str
+        The group.
+    n : int
+        Stored trials (errors included).
+    n_errors, n_complete : int
+        Trials that raised; trials whose explorer said ``complete``.
+    minutes_mean, minutes_std : float
+        Simulated exploration time in minutes over the trials that ran (``nan`` if none; std
+        with ``ddof=1``, ``nan`` for one trial).
+    lower_bound_multiple : float
+        Mean of ``sim_time_s / lower_bound_s``.
+    lower_bound_min : float
+        The physical lower bound in minutes (design.md section 6).
+    coverage_mean : float
+        Mean final coverage of the reachable free area.
+    collisions : int
+        Sum over the trials.
+    grid_cells, graph_nodes, graph_edges : float
+        Means of the final entity counts.
+    """
+
+    world: str
+    planner: str
+    n: int
+    n_errors: int
+    n_complete: int
+    minutes_mean: float
+    minutes_std: float
+    lower_bound_multiple: float
+    lower_bound_min: float
+    coverage_mean: float
+    collisions: int
+    grid_cells: float
+    graph_nodes: float
+    graph_edges: float
+
+
+def _mean(values: Sequence[float]) -> float:
+    return float(np.mean(values)) if len(values) else math.nan
+
+
+def summarize(rows: Sequence[TrialRow]) -> dict[tuple[str, str], CellSummary]:
+    """Group trials by (world, planner) and summarise each group.
+
+    Parameters
+    ----------
+    rows : sequence of TrialRow
+        Stored trials (see :meth:`toponav.experiment.store.ResultStore.rows`).
+
+    Returns
+    -------
+    dict
+        ``(world, planner) -> CellSummary``.
+    """
+    groups: dict[tuple[str, str], list[TrialRow]] = {}
+    for row in rows:
+        groups.setdefault((row.world, row.planner), []).append(row)
+    out = {}
+    for (world, planner), group in groups.items():
+        ran = [row.result for row in group if row.status == "ok" and row.result is not None]
+        minutes = [r["sim_time_s"] / 60.0 for r in ran]
+        bounds = [r["lower_bound_s"] for r in ran if r.get("lower_bound_s")]
+        entities = [r.get("entities", {}) for r in ran]
+        out[(world, planner)] = CellSummary(
+            world=world,
+            planner=planner,
+            n=len(group),
+            n_errors=sum(row.status == "error" for row in group),
+            n_complete=sum(r.get("status") == "complete" for r in ran),
+            minutes_mean=_mean(minutes),
+            minutes_std=float(np.std(minutes, ddof=1)) if len(minutes) > 1 else math.nan,
+            lower_bound_multiple=_mean(
+                [r["sim_time_s"] / r["lower_bound_s"] for r in ran if r.get("lower_bound_s")]
+            ),
+            lower_bound_min=_mean(bounds) / 60.0,
+            coverage_mean=_mean([r.get("coverage", math.nan) for r in ran]),
+            collisions=int(sum(r.get("collisions", 0) for r in ran)),
+            grid_cells=_mean([e.get("grid_cells", 0) for e in entities]),
+            graph_nodes=_mean([e.get("graph_nodes", 0) for e in entities]),
+            graph_edges=_mean([e.get("graph_edges", 0) for e in entities]),
+        )
+    return out
+
+
+def _ordered(summary: dict[tuple[str, str], CellSummary]) -> tuple[list[str], list[str]]:
+    """Arenas in the paper's order then others; planners in PLANNER_ORDER then others."""
+    worlds = {w for w, _ in summary}
+    planners = {p for _, p in summary}
+    world_list = [w for w in PAPER_TABLE1 if w in worlds] + sorted(worlds - set(PAPER_TABLE1))
+    planner_list = [p for p in PLANNER_ORDER if p in planners] + sorted(
+        planners - set(PLANNER_ORDER)
+    )
+    return world_list, planner_list
+
+
+def _fmt_time(cell: CellSummary | None) -> str:
+    if cell is None or math.isnan(cell.minutes_mean):
+        return "-"
+    std = "" if math.isnan(cell.minutes_std) else f" ± {cell.minutes_std:.1f}"
+    done = f"{cell.n_complete}/{cell.n}"
+    return f"{cell.minutes_mean:.1f}{std} ({cell.lower_bound_multiple:.1f}x LB) [{done}]"
+
+
+def _speedup(slow: CellSummary | None, fast: CellSummary | None) -> str:
+    """Relative time saving of ``fast`` over ``slow``, e.g. ``+38%``."""
+    if slow is None or fast is None or not slow.minutes_mean > 0:
+        return "-"
+    return f"{100.0 * (1.0 - fast.minutes_mean / slow.minutes_mean):+.0f}%"
+
+
+def table1_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
+    """Table 1: simulated exploration time (minutes) per arena and planner beside the paper's.
+
+    Each of our cells reads ``mean ± std (multiple of the lower bound) [complete/trials]``.
+    """
+    worlds, planners = _ordered(summary)
+    head = ["Arena", "LB (min)", "Paper VI", "Paper topo", "Paper saving"]
+    head += [f"Ours {p}" for p in planners] + ["Ours saving (topo vs VI)"]
+    lines = [
+        "# Table 1: simulated exploration time (minutes)",
+        "",
+        "Ours: mean ± std over trials (time as a multiple of the physical lower bound, "
+        "design.md section 6) [trials whose explorer said complete / trials]. "
+        "Saving: 1 - topological / value-iteration.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for world in worlds:
+        cells = {p: summary.get((world, p)) for p in planners}
+        any_cell = next(c for c in cells.values() if c is not None)
+        paper = PAPER_TABLE1.get(world)
+        paper_cols = (
+            [f"{paper[0]:g}", f"{paper[1]:g}", f"{100 * (1 - paper[1] / paper[0]):+.0f}%"]
+            if paper
+            else ["-", "-", "-"]
+        )
+        row = [ARENA_TITLES.get(world, world), f"{any_cell.lower_bound_min:.2f}", *paper_cols]
+        row += [_fmt_time(cells[p]) for p in planners]
+        row.append(_speedup(cells.get("value-iteration"), cells.get("topological")))
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def table2_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
+    """Table 2: cost-matrix cells (value iteration) against graph nodes (topological)."""
+    worlds, _ = _ordered(summary)
+    head = [
+        "Arena", "Paper VI pixels", "Ours VI cells", "Paper graph nodes",
+        "Ours graph nodes", "Ours graph edges", "Ours cells / nodes",
+    ]  # fmt: skip
+    lines = [
+        "# Table 2: entities handled by each method",
+        "",
+        "Ours: mean over trials of the final cost matrix's cells and the final graph's "
+        "nodes and edges.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for world in worlds:
+        vi = summary.get((world, "value-iteration"))
+        topo = summary.get((world, "topological"))
+        paper = PAPER_TABLE2.get(world)
+        cells = f"{vi.grid_cells:.0f}" if vi else "-"
+        nodes = f"{topo.graph_nodes:.0f}" if topo else "-"
+        edges = f"{topo.graph_edges:.0f}" if topo else "-"
+        ratio = "-"
+        if vi and topo and topo.graph_nodes:
+            ratio = f"{vi.grid_cells / topo.graph_nodes:.0f}"
+        row = [
+            ARENA_TITLES.get(world, world),
+            f"{paper[0]}" if paper else "-",
+            cells,
+            f"{paper[1]}" if paper else "-",
+            nodes,
+            edges,
+            ratio,
+        ]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def csv_record(row: TrialRow) -> dict[str, object]:
+    """One ``results.csv`` line of a stored trial."""
+    r = row.result or {}
+    start = row.config.get("start") or {}
+    entities = r.get("entities", {})
+    record: dict[str, object] = {
+        "key": row.key,
+        "world": row.world,
+        "planner": row.planner,
+        "seed": row.config.get("seed"),
+        "start_x_m": start.get("x_m"),
+        "start_y_m": start.get("y_m"),
+        "start_theta_rad": start.get("theta_rad"),
+        "trial_status": row.status,
+        "grid_cells": entities.get("grid_cells"),
+        "graph_nodes": entities.get("graph_nodes"),
+        "graph_edges": entities.get("graph_edges"),
+        "version": row.version,
+        "error": (row.error or "").strip().splitlines()[-1] if row.error else "",
+    }
+    for name in CSV_FIELDS:
+        if name not in record:
+            record[name] = r.get(name)
+    return record
+
+
+def write_results_csv(rows: Sequence[TrialRow], path: Path) -> None:
+    """All trials, one line each, columns :data:`CSV_FIELDS`."""
+    with Path(path).open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow(csv_record(row))
+
+
+def write_report(rows: Sequence[TrialRow], out_dir: Path, *, figures: bool = True) -> list[Path]:
+    """Write ``table1.md``, ``table2.md``, ``results.csv`` and (optionally) the figures.
+
+    Parameters
+    ----------
+    rows : sequence of TrialRow
+        The sweep's trials.
+    out_dir : Path
+        Created if missing.
+    figures : bool
+        Also draw ``coverage_<arena>.png`` and ``runs_<arena>.png`` per arena.
+
+    Returns
+    -------
+    list of Path
+        Files written.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary = summarize(rows)
+    written = []
+    for name, text in (
+        ("table1.md", table1_markdown(summary)),
+        ("table2.md", table2_markdown(summary)),
+    ):
+        (out_dir / name).write_text(text, encoding="utf-8")
+        written.append(out_dir / name)
+    write_results_csv(rows, out_dir / "results.csv")
+    written.append(out_dir / "results.csv")
+    if figures and rows:
+        from toponav.plot.experiment import write_sweep_figures  # noqa: PLC0415 (matplotlib)
+
+        written += write_sweep_figures(rows, out_dir)
+    return written

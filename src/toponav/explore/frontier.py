@@ -1,0 +1,338 @@
+"""Frontier-based exploration: the baseline a ROS user would know (Yamauchi 1997, explore_lite).
+
+Every ``replan_period_s`` of simulated time (and whenever the current goal is reached or
+given up) the explorer
+
+1. builds configuration space over the known-free cells (the body disc plus a clearance must
+   cover only known-free cells; :func:`toponav.explore.costfield.configuration_space`);
+2. computes the PATH distance from the robot to every configuration-space cell by the value-
+   iteration kernel of the cost matrix run with the robot's cell as the only goal
+   (:func:`toponav.explore.costfield.sweep_cost_field`; the field is symmetric);
+3. finds, clusters and ranks the frontiers (:mod:`toponav.explore.frontiers`) by explore_lite's
+   cost ``potential_scale * distance - gain_scale * size``, skipping blacklisted ones;
+4. follows the steepest-descent path to the best frontier's goal cell with the shared
+   heading controller and sonar avoidance term (:mod:`toponav.explore.behaviours`).
+
+A goal toward which the path distance has not dropped for ``goal_timeout_s``, or whose
+frontier is still there after the robot has stood at its goal for ``dwell_s``, is blacklisted
+(its cells, grown by ``blacklist_radius_m``). ``complete`` when no reachable, non-blacklisted
+frontier remains; ``stuck`` when neither the map nor the distance to the goal has improved
+for ``progress_timeout_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from toponav.errors import InvalidParameterError
+from toponav.explore.base import ExplorerStats, ExplorerStatus
+from toponav.explore.behaviours import (
+    DriveParams,
+    ProgressMonitor,
+    avoidance_vector,
+    heading_command,
+    observe_progress,
+    sonar_geometry,
+)
+from toponav.explore.costfield import configuration_space, sweep_cost_field
+from toponav.explore.frontiers import cluster_frontiers, descend_path, frontier_mask, rank_frontiers
+from toponav.types import Command
+
+if TYPE_CHECKING:
+    from toponav.mapping import OccupancyGrid
+    from toponav.robot import RobotSpec
+    from toponav.types import Observation
+
+
+@dataclass(frozen=True)
+class FrontierParams:
+    """Parameters of :class:`FrontierExplorer` (all keyword arguments of its constructor).
+
+    Parameters
+    ----------
+    clearance_m : float
+        Extra distance to known obstacles beyond the body radius.
+    reach_m : float or None
+        A goal cell lies within this distance of its frontier; ``None``: body radius plus half
+        the sonar range (the frontier is then well inside the sonar cones).
+    potential_scale, gain_scale : float
+        explore_lite's weights (its defaults): metres of path against metres of frontier.
+    min_frontier_cells : int
+        Smaller frontier clusters are ignored (explore_lite's ``min_frontier_size``).
+    replan_period_s : float
+        Simulated seconds between plans while following a path.
+    lookahead_m : float
+        Distance along the path to the point the robot steers at.
+    goal_tolerance_m : float
+        The goal is reached within this distance.
+    dwell_s : float
+        Time at a reached goal for the sonars to clear its frontier before blacklisting it.
+    goal_timeout_s : float
+        No drop of the path distance to the goal for this long blacklists the goal.
+    progress_timeout_s : float
+        No new map and no drop of the distance to the goal for this long: ``stuck``.
+    blacklist_radius_m : float
+        A blacklisted frontier's cells, grown by this radius, ban clusters touching them.
+    avoid_influence_m : float
+        Sonar echoes nearer than this push the heading away (shared avoidance term).
+    avoid_gain : float
+        Weight of the avoidance vector against the unit vector toward the path.
+    """
+
+    clearance_m: float = 0.004
+    reach_m: float | None = None
+    potential_scale: float = 3.0
+    gain_scale: float = 1.0
+    min_frontier_cells: int = 2
+    replan_period_s: float = 2.0
+    lookahead_m: float = 0.03
+    goal_tolerance_m: float = 0.01
+    dwell_s: float = 1.0
+    goal_timeout_s: float = 20.0
+    progress_timeout_s: float = 90.0
+    blacklist_radius_m: float = 0.02
+    avoid_influence_m: float = 0.02
+    avoid_gain: float = 0.6
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None:
+                continue
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InvalidParameterError(f"{f.name} must be a finite number >= 0, got {value!r}")
+        if self.replan_period_s <= 0 or self.lookahead_m <= 0 or self.min_frontier_cells < 1:
+            raise InvalidParameterError(
+                "replan_period_s and lookahead_m must be > 0 and min_frontier_cells >= 1, got "
+                f"{self.replan_period_s}, {self.lookahead_m}, {self.min_frontier_cells}"
+            )
+
+
+class FrontierExplorer:
+    """Frontier exploration ranked by path distance; see the module docstring.
+
+    Parameters
+    ----------
+    **params
+        Fields of :class:`FrontierParams`.
+    """
+
+    name = "frontier"
+
+    def __init__(self, **params: Any) -> None:
+        try:
+            self.params = FrontierParams(**params)
+        except TypeError as exc:
+            known = ", ".join(f.name for f in fields(FrontierParams))
+            raise InvalidParameterError(f"frontier: {exc} (parameters: {known})") from exc
+        self._robot: RobotSpec | None = None
+
+    def reset(self, robot: RobotSpec) -> None:
+        """Forget every plan and blacklist; remember the robot's geometry."""
+        self._robot = robot
+        self._geometry = sonar_geometry(robot)
+        self._drive = DriveParams()
+        self._status = ExplorerStatus()
+        self._decisions = 0
+        self._planning_s = 0.0
+        self._cells = 0
+        self._blacklist: NDArray[np.bool_] | None = None
+        self._n_blacklisted = 0
+        self._path_xy: NDArray[np.float64] | None = None
+        self._path_i = 0
+        self._goal_rc: tuple[int, int] | None = None
+        self._goal_best_m = math.inf
+        self._goal_progress_s = 0.0
+        self._arrived_s: float | None = None
+        self._next_plan_s = -math.inf
+        self._monitor = ProgressMonitor()
+        self._last: dict[str, Any] = {}
+
+    # -- Explorer protocol -------------------------------------------------------------
+    @property
+    def status(self) -> ExplorerStatus:
+        """Running, complete (no reachable frontier) or stuck (no progress)."""
+        return self._status
+
+    @property
+    def stats(self) -> ExplorerStats:
+        """Plans made, wall time spent planning, cells of the last distance field."""
+        return ExplorerStats(
+            decisions=self._decisions,
+            planning_wall_s=self._planning_s,
+            entities={"grid_cells": self._cells, "graph_nodes": 0, "graph_edges": 0},
+            extra={"blacklisted_frontiers": self._n_blacklisted},
+        )
+
+    def snapshot(self) -> dict[str, Any]:
+        """The last plan: ``cost`` (path distance, cells), ``frontier`` mask, ``path`` (K, 2)."""
+        return dict(self._last)
+
+    def decide(self, grid: OccupancyGrid, obs: Observation) -> Command:
+        """Plan when due, then steer along the path to the chosen frontier."""
+        if self._robot is None:
+            raise InvalidParameterError("FrontierExplorer.decide called before reset(robot)")
+        if self._status.done:
+            return Command(0.0, 0.0)
+        p, t = self.params, obs.t_s
+        pose = obs.pose
+        remaining = self._remaining_m(pose.x_m, pose.y_m)
+        if remaining < p.goal_tolerance_m and self._arrived_s is None:
+            self._arrived_s = t
+            self._next_plan_s = t  # replan now: the frontier may already be gone
+        if self._path_xy is None or t >= self._next_plan_s:
+            self._plan(grid, obs)
+            if self._status.done:
+                return Command(0.0, 0.0)
+            remaining = self._remaining_m(pose.x_m, pose.y_m)
+        self._monitor = observe_progress(
+            self._monitor, t, grid.known_count(), remaining / grid.frame.resolution_m
+        )
+        if t - self._monitor.last_progress_s > p.progress_timeout_s:
+            self._status = ExplorerStatus(
+                "stuck", f"no new map and no approach to a frontier for {p.progress_timeout_s:g} s"
+            )
+            return Command(0.0, 0.0)
+        if remaining < self._goal_best_m - 0.5 * grid.frame.resolution_m:
+            self._goal_best_m, self._goal_progress_s = remaining, t
+        elif t - self._goal_progress_s > p.goal_timeout_s and self._goal_rc is not None:
+            self._ban_goal(grid)  # no progress toward it: give it up and replan now
+            self._next_plan_s = t
+        return self._steer(obs)
+
+    # -- planning ---------------------------------------------------------------------
+    def _plan(self, grid: OccupancyGrid, obs: Observation) -> None:
+        p, robot = self.params, self._robot
+        assert robot is not None
+        start = time.perf_counter()
+        frame = grid.frame
+        res = frame.resolution_m
+        free, unknown = grid.free_mask(), grid.unknown_mask()
+        passable = configuration_space(free, (robot.body_radius_m + p.clearance_m) / res)
+        source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
+        if self._blacklist is None:
+            self._blacklist = np.zeros(frame.shape, dtype=bool)
+        labels, n = cluster_frontiers(frontier_mask(free, unknown), min_cells=p.min_frontier_cells)
+        ranked = []
+        dist = np.full(frame.shape, np.inf)
+        if source is not None:
+            seed = np.zeros(frame.shape, dtype=bool)
+            seed[source] = True
+            dist, _ = sweep_cost_field(passable, seed)
+            reach_m = p.reach_m if p.reach_m is not None else (
+                robot.body_radius_m + 0.5 * robot.sonar.range_m
+            )
+            ranked = rank_frontiers(
+                labels, n, dist, res, reach_cells=reach_m / res,
+                potential_scale=p.potential_scale, gain_scale=p.gain_scale,
+                blacklist=self._blacklist,
+            )  # fmt: skip
+        # At the goal for dwell_s and its frontier is still the best: the sonars cannot clear
+        # it from here (a cell behind a corner, a noisy speck); give it up.
+        dwelling = self._arrived_s is not None
+        while ranked and ranked[0].distance_m < p.goal_tolerance_m and dwelling:
+            if obs.t_s - self._arrived_s < p.dwell_s:
+                break
+            self._ban(labels == ranked[0].label, res)
+            ranked = [f for f in ranked[1:] if not (self._blacklist & (labels == f.label)).any()]
+        self._decisions += 1
+        self._cells = int(np.count_nonzero(passable))
+        self._next_plan_s = obs.t_s + p.replan_period_s
+        if not ranked:
+            self._planning_s += time.perf_counter() - start
+            why = "the robot has no configuration-space cell" if source is None else "none"
+            self._status = ExplorerStatus(
+                "complete",
+                f"no reachable frontier remains ({n} frontier clusters, "
+                f"{self._n_blacklisted} blacklisted, unreachable start: {why})"
+                if source is None
+                else f"no reachable frontier remains ({n} frontier clusters seen, "
+                f"{self._n_blacklisted} blacklisted as unreachable)",
+            )
+            self._last = {"cost": dist, "frontier": labels > 0, "path": np.zeros((0, 2))}
+            return
+        best = ranked[0]
+        cells = descend_path(dist, best.goal_rc)
+        x, y = frame.cell_to_world(cells[:, 0], cells[:, 1])
+        path = np.column_stack([x, y]).astype(float)
+        path[0] = (obs.pose.x_m, obs.pose.y_m)
+        if best.goal_rc != self._goal_rc:
+            self._goal_rc = best.goal_rc
+            self._goal_best_m = math.inf
+            self._goal_progress_s = obs.t_s
+            self._arrived_s = None if best.distance_m >= p.goal_tolerance_m else self._arrived_s
+        self._path_xy, self._path_i = path, 0
+        self._last = {"cost": dist, "frontier": labels > 0, "path": path, "goal_rc": best.goal_rc}
+        self._planning_s += time.perf_counter() - start
+
+    def _source_cell(self, passable, frame, x_m: float, y_m: float) -> tuple[int, int] | None:
+        """The robot's cell, or the nearest passable cell within a body radius of it."""
+        r, c = (int(v) for v in frame.world_to_cell(x_m, y_m))
+        r, c = min(max(r, 0), frame.rows - 1), min(max(c, 0), frame.cols - 1)
+        if passable[r, c]:
+            return r, c
+        k = max(1, math.ceil(self._robot.body_radius_m / frame.resolution_m))
+        r0, c0 = max(r - k, 0), max(c - k, 0)
+        window = passable[r0 : r + k + 1, c0 : c + k + 1]
+        rows, cols = np.nonzero(window)
+        if rows.size == 0:
+            return None
+        i = int(np.argmin((rows + r0 - r) ** 2 + (cols + c0 - c) ** 2))
+        return int(rows[i] + r0), int(cols[i] + c0)
+
+    def _ban(self, cells: NDArray[np.bool_], res: float) -> None:
+        grow = max(1, round(self.params.blacklist_radius_m / res))
+        self._blacklist |= ndimage.binary_dilation(cells, iterations=grow)
+        self._n_blacklisted += 1
+
+    def _ban_goal(self, grid: OccupancyGrid) -> None:
+        """Blacklist the frontier cells the current goal serves (those within reach)."""
+        frontier = self._last.get("frontier")
+        if frontier is None or self._goal_rc is None:
+            return
+        res = grid.frame.resolution_m
+        reach = self.params.reach_m or (self._robot.body_radius_m + 0.5 * self._robot.sonar.range_m)
+        rr, cc = np.ogrid[: frontier.shape[0], : frontier.shape[1]]
+        near = (rr - self._goal_rc[0]) ** 2 + (cc - self._goal_rc[1]) ** 2 <= (reach / res) ** 2
+        self._ban(frontier & near, res)
+        self._goal_rc, self._path_xy = None, None
+
+    # -- following --------------------------------------------------------------------
+    def _remaining_m(self, x_m: float, y_m: float) -> float:
+        """Straight distance to the goal end of the path (``inf`` without a path)."""
+        if self._path_xy is None or len(self._path_xy) == 0:
+            return math.inf
+        gx, gy = self._path_xy[-1]
+        return math.hypot(gx - x_m, gy - y_m)
+
+    def _steer(self, obs: Observation) -> Command:
+        path, pose = self._path_xy, obs.pose
+        ax, ay, front = avoidance_vector(
+            obs.ranges_m, self._geometry, influence_m=self.params.avoid_influence_m
+        )
+        if path is None or len(path) == 0 or self._arrived_s is not None:
+            # No path, or waiting at the goal for the sonars: turn on the spot (sees around).
+            return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
+        # Advance along the path to the nearest point ahead, then look ahead from there.
+        window = path[self._path_i : self._path_i + 40]
+        d = np.hypot(window[:, 0] - pose.x_m, window[:, 1] - pose.y_m)
+        self._path_i += int(np.argmin(d))
+        ahead = np.hypot(path[self._path_i :, 0] - pose.x_m, path[self._path_i :, 1] - pose.y_m)
+        far = np.nonzero(ahead >= self.params.lookahead_m)[0]
+        tx, ty = path[self._path_i + int(far[0])] if far.size else path[-1]
+        dx, dy = tx - pose.x_m, ty - pose.y_m
+        norm = math.hypot(dx, dy) or 1.0
+        cos_t, sin_t = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+        g = self.params.avoid_gain
+        wx = dx / norm + g * (ax * cos_t - ay * sin_t)
+        wy = dy / norm + g * (ax * sin_t + ay * cos_t)
+        return heading_command(
+            pose.theta_rad, math.atan2(wy, wx), self._robot, self._drive, front_m=front
+        )

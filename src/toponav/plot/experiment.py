@@ -1,0 +1,123 @@
+"""Figures of a sweep: coverage over time per arena, and each planner's run on each arena.
+
+The data come from the results store only (no trial is re-run): every row keeps its coverage
+samples and compact artifacts (trajectory, final map, final graph; see
+:mod:`toponav.experiment.trialdata`). The run shown per arena and planner is the trial with
+the median simulated time, so the picture is a typical run rather than the best one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from toponav.experiment.report import ARENA_TITLES, PLANNER_ORDER
+from toponav.experiment.store import TrialRow
+from toponav.experiment.trialdata import decode_map
+
+PLANNER_COLOURS = {"value-iteration": "tab:blue", "topological": "tab:red", "frontier": "tab:green"}
+# Unknown grey, free white, occupied black.
+_MAP_SHADES = np.array([0.6, 1.0, 0.0])
+
+
+def _by_world(rows: Sequence[TrialRow]) -> dict[str, list[TrialRow]]:
+    out: dict[str, list[TrialRow]] = {}
+    for row in rows:
+        if row.status == "ok" and row.result is not None:
+            out.setdefault(row.world, []).append(row)
+    return out
+
+
+def _planners(rows: Sequence[TrialRow]) -> list[str]:
+    present = {row.planner for row in rows}
+    return [p for p in PLANNER_ORDER if p in present] + sorted(present - set(PLANNER_ORDER))
+
+
+def representative(rows: Sequence[TrialRow]) -> TrialRow:
+    """The trial with the median simulated time (lower median; ties by key)."""
+    ordered = sorted(rows, key=lambda r: (r.result["sim_time_s"], r.key))
+    return ordered[(len(ordered) - 1) // 2]
+
+
+def plot_coverage(rows: Sequence[TrialRow], path: Path, *, title: str = "") -> Path:
+    """Coverage of the reachable free area against simulated minutes, every trial a line."""
+    fig, ax = plt.subplots(figsize=(6.0, 3.6), dpi=110)
+    for planner in _planners(rows):
+        colour = PLANNER_COLOURS.get(planner, "tab:purple")
+        first = True
+        for row in rows:
+            if row.planner != planner or not row.samples:
+                continue
+            t_min = np.asarray(row.samples["t_s"], dtype=float) / 60.0
+            ax.plot(t_min, row.samples["coverage"], color=colour, lw=1.0, alpha=0.7,
+                    label=planner if first else None)  # fmt: skip
+            first = False
+    bound = [r.result.get("lower_bound_s") for r in rows if r.result.get("lower_bound_s")]
+    if bound:
+        ax.axvline(float(np.mean(bound)) / 60.0, color="0.4", ls=":", lw=1.0,
+                   label="lower bound")  # fmt: skip
+    ax.set_xlabel("simulated time (min)")
+    ax.set_ylabel("coverage of reachable free area")
+    ax.set_ylim(0.0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def draw_run(ax: plt.Axes, row: TrialRow) -> None:
+    """Final map, trajectory and final graph (if any) of one trial on ``ax``."""
+    art = row.artifacts or {}
+    if art.get("map"):
+        codes, extent = decode_map(art["map"])
+        ax.imshow(_MAP_SHADES[codes], cmap="gray", vmin=0.0, vmax=1.0, extent=extent,
+                  interpolation="nearest")  # fmt: skip
+    traj = np.asarray(art.get("trajectory") or np.zeros((0, 2)), dtype=float)
+    if traj.size:
+        ax.plot(traj[:, 0], traj[:, 1], color=PLANNER_COLOURS.get(row.planner, "tab:purple"),
+                lw=0.8)  # fmt: skip
+        ax.plot(traj[0, 0], traj[0, 1], "o", color="tab:orange", ms=4)
+    graph = art.get("graph")
+    if graph and graph.get("nodes"):
+        nodes = np.asarray(graph["nodes"], dtype=float)
+        for i, j in graph.get("edges", []):
+            ax.plot(nodes[[i, j], 0], nodes[[i, j], 1], color="tab:purple", lw=0.7)
+        ax.plot(nodes[:, 0], nodes[:, 1], ".", color="tab:purple", ms=3)
+    r = row.result or {}
+    ax.set_title(
+        f"{row.planner}: {r.get('sim_time_s', 0) / 60:.1f} min, cov {r.get('coverage', 0):.3f}",
+        fontsize=8,
+    )
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def plot_runs(rows: Sequence[TrialRow], path: Path, *, title: str = "") -> Path:
+    """One panel per planner: the representative trial's map, trajectory and graph."""
+    planners = _planners(rows)
+    fig, axes = plt.subplots(1, len(planners), figsize=(3.2 * len(planners), 3.5), dpi=110,
+                             squeeze=False)  # fmt: skip
+    for ax, planner in zip(axes[0], planners, strict=True):
+        draw_run(ax, representative([r for r in rows if r.planner == planner]))
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def write_sweep_figures(rows: Sequence[TrialRow], out_dir: Path) -> list[Path]:
+    """``coverage_<arena>.png`` and ``runs_<arena>.png`` for every arena in ``rows``."""
+    written = []
+    for world, group in _by_world(rows).items():
+        title = ARENA_TITLES.get(world, world)
+        written.append(plot_coverage(group, Path(out_dir) / f"coverage_{world}.png", title=title))
+        written.append(plot_runs(group, Path(out_dir) / f"runs_{world}.png", title=title))
+    return written
