@@ -1,0 +1,105 @@
+"""Report tables, CSV and figures from synthetic stored rows."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from toponav.experiment.report import (
+    PAPER_TABLE1,
+    summarize,
+    table1_markdown,
+    table2_markdown,
+    write_report,
+)
+from toponav.experiment.store import TrialRow
+
+
+def _row(world, planner, seed, sim_time_s, *, status="ok", nodes=0, cells=0, samples=True):
+    result = None
+    if status == "ok":
+        result = {
+            "status": "complete", "sim_time_s": sim_time_s, "lower_bound_s": 100.0,
+            "coverage": 0.995, "collisions": 0,
+            "entities": {"grid_cells": cells, "graph_nodes": nodes, "graph_edges": nodes + 1},
+            "t90_s": sim_time_s / 2, "t99_s": sim_time_s, "path_length_m": 3.0,
+        }
+    codes = np.zeros((4, 5), np.uint8)
+    codes[1:3, 1:4] = 1
+    codes[0] = 2
+    artifacts = {
+        "trajectory": [[0.01, 0.01], [0.02, 0.03]],
+        "map": {"rows": 4, "cols": 5, "resolution_m": 0.01, "origin_xy_m": [0.0, 0.0],
+                "codes": (codes + 48).tobytes().decode()},
+        "graph": {"nodes": [[0.01, 0.01], [0.03, 0.02]], "edges": [[0, 1]]} if nodes else None,
+    }
+    return TrialRow(
+        key=f"{world}-{planner}-{seed}",
+        config={"world": world, "planner": planner, "seed": seed,
+                "start": {"x_m": 0.1, "y_m": 0.2, "theta_rad": 0.0}},
+        status=status, result=result,
+        samples={"t_s": [0.0, sim_time_s], "coverage": [0.1, 0.995]} if samples else None,
+        artifacts=artifacts if status == "ok" else None,
+        error="Traceback\nRuntimeError: boom" if status == "error" else None,
+        wall_s=1.0, version="0.1.0",
+    )
+
+
+def _rows():
+    rows = []
+    for seed, (vi, topo) in enumerate([(600.0, 360.0), (1200.0, 480.0), (900.0, 420.0)]):
+        rows.append(_row("office", "value-iteration", seed, vi, cells=20000))
+        rows.append(_row("office", "topological", seed, topo, nodes=80))
+    rows.append(_row("office", "frontier", 0, 300.0))
+    rows.append(_row("office", "frontier", 1, 0.0, status="error"))
+    return rows
+
+
+def test_summary_statistics():
+    summary = summarize(_rows())
+    vi = summary[("office", "value-iteration")]
+    assert vi.n == 3
+    assert vi.minutes_mean == pytest.approx(15.0)
+    assert vi.minutes_std == pytest.approx(np.std([10, 20, 15], ddof=1))
+    assert vi.lower_bound_multiple == pytest.approx(9.0)
+    assert vi.grid_cells == 20000
+    fr = summary[("office", "frontier")]
+    assert (fr.n, fr.n_errors, fr.n_complete) == (2, 1, 1)
+    assert math.isnan(fr.minutes_std)
+
+
+def test_tables_put_ours_beside_the_paper():
+    summary = summarize(_rows())
+    t1 = table1_markdown(summary)
+    office = next(line for line in t1.splitlines() if line.startswith("| Office"))
+    paper_vi, paper_topo = PAPER_TABLE1["office"]
+    assert f"| {paper_vi:g} | {paper_topo:g} |" in office
+    assert "15.0 ± 5.0 (9.0x LB) [3/3]" in office
+    assert "7.0 ± 1.0" in office  # topological: 6, 8, 7 minutes
+    assert "+53%" in office  # 1 - 7 / 15
+    assert "[1/2]" in office  # frontier: one complete of two stored
+    t2 = table2_markdown(summary)
+    office2 = next(line for line in t2.splitlines() if line.startswith("| Office"))
+    assert office2.split(" | ")[1:6] == ["28900", "20000", "110", "80", "81"]
+    assert office2.rstrip(" |").endswith("250")
+
+
+def test_write_report_files(tmp_path):
+    rows = _rows()
+    written = write_report(rows, tmp_path)
+    names = {p.name for p in written}
+    assert {"table1.md", "table2.md", "results.csv", "coverage_office.png",
+            "runs_office.png"} <= names
+    for p in written:
+        assert p.stat().st_size > 0
+    with (tmp_path / "results.csv").open() as fh:
+        records = list(csv.DictReader(fh))
+    assert len(records) == len(rows)
+    err = next(r for r in records if r["trial_status"] == "error")
+    assert err["error"] == "RuntimeError: boom"
+    ok = next(r for r in records if r["planner"] == "topological")
+    assert ok["graph_nodes"] == "80"
+    assert float(ok["start_y_m"]) == 0.2
