@@ -52,27 +52,26 @@ __all__ = [
 TOUCH_EPS = 1e-9
 
 
-@njit(cache=True, inline="always")
-def _is_blocked(blocked, row, col):
-    # Outside the raster counts as a wall.
-    if row < 0 or col < 0 or row >= blocked.shape[0] or col >= blocked.shape[1]:
-        return True
-    return blocked[row, col]
-
-
 @njit(cache=True)
 def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     """Amanatides-Woo ray cast; returns ``(t, normal_u, normal_v)``.
 
-    ``(dir_u, dir_v)`` must be a unit vector. ``t`` is the distance (cells) to the boundary of
-    the first blocked cell (``0`` if the start cell is blocked or outside), or ``max_t`` if none
-    is met first. The normal is the outward unit normal of the face entered (``(0, 0)`` when
-    nothing was hit or the start cell is blocked; the diagonal when the ray enters a blocked
-    cell exactly through its corner).
+    ``blocked`` must be C-contiguous and ``(dir_u, dir_v)`` a unit vector. ``t`` is the
+    distance (cells) to the boundary of the first blocked cell (``0`` if the start cell is
+    blocked or outside), or ``max_t`` if none is met first. The normal is the outward unit
+    normal of the face entered (``(0, 0)`` when nothing was hit or the start cell is
+    blocked; the diagonal when the ray enters a blocked cell exactly through its corner).
     """
+    rows = blocked.shape[0]
+    cols = blocked.shape[1]
+    # Flat indexing: numba's 2-D indexing costs several times more in this loop.
+    flat = blocked.reshape(rows * cols)
     col = math.floor(u0)
     row = math.floor(v0)
-    if _is_blocked(blocked, row, col):
+    if row < 0 or col < 0 or row >= rows or col >= cols:
+        return 0.0, 0.0, 0.0
+    idx = row * cols + col
+    if flat[idx]:
         return 0.0, 0.0, 0.0
     inf = math.inf
     if dir_u > 0.0:
@@ -99,40 +98,48 @@ def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
         step_v = 0
         t_max_v = inf
         t_delta_v = inf
+    stride_v = step_v * cols
     while True:
         if t_max_u < t_max_v:
-            t = t_max_u
+            t = max(t_max_u, 0.0)  # a start on a cell edge gives -0.0 otherwise
             if t >= max_t:
                 return max_t, 0.0, 0.0
             col += step_u
+            idx += step_u
+            if col < 0 or col >= cols or flat[idx]:
+                return t, float(-step_u), 0.0
             t_max_u += t_delta_u
-            if _is_blocked(blocked, row, col):
-                return max(t, 0.0), float(-step_u), 0.0
         elif t_max_v < t_max_u:
-            t = t_max_v
+            t = max(t_max_v, 0.0)
             if t >= max_t:
                 return max_t, 0.0, 0.0
             row += step_v
+            idx += stride_v
+            if row < 0 or row >= rows or flat[idx]:
+                return t, 0.0, float(-step_v)
             t_max_v += t_delta_v
-            if _is_blocked(blocked, row, col):
-                return max(t, 0.0), 0.0, float(-step_v)
         else:
             # Exact vertex crossing (both infinite cannot happen for a unit direction).
-            t = t_max_u
+            t = max(t_max_u, 0.0)
             if t >= max_t:
                 return max_t, 0.0, 0.0
-            side_u = _is_blocked(blocked, row, col + step_u)
-            side_v = _is_blocked(blocked, row + step_v, col)
+            col_next = col + step_u
+            row_next = row + step_v
+            col_in = 0 <= col_next < cols
+            row_in = 0 <= row_next < rows
+            side_u = not col_in or flat[row * cols + col_next]
+            side_v = not row_in or flat[row_next * cols + col]
             # Conservative: touching a blocked cell at its corner counts as a hit.
             if side_u and not side_v:
                 return t, float(-step_u), 0.0
             if side_v and not side_u:
                 return t, 0.0, float(-step_v)
-            col += step_u
-            row += step_v
+            col = col_next
+            row = row_next
+            idx = row * cols + col
             t_max_u += t_delta_u
             t_max_v += t_delta_v
-            if side_u or _is_blocked(blocked, row, col):
+            if side_u or flat[idx]:
                 return t, -step_u * 0.7071067811865476, -step_v * 0.7071067811865476
 
 
@@ -150,6 +157,8 @@ def segment_is_clear_kernel(blocked, u0, v0, u1, v1):
     interval it covers there (inflated by :data:`TOUCH_EPS`) names every touched column.
     """
     eps = TOUCH_EPS
+    cols = blocked.shape[1]
+    flat = blocked.reshape(blocked.shape[0] * cols)
     du = u1 - u0
     dv = v1 - v0
     v_lo = min(v0, v1)
@@ -178,10 +187,11 @@ def segment_is_clear_kernel(blocked, u0, v0, u1, v1):
             ua, ub = ub, ua
         col_first = math.ceil(ua - eps) - 1
         col_last = math.floor(ub + eps)
-        if col_first < 0 or col_last >= blocked.shape[1]:
+        if col_first < 0 or col_last >= cols:
             return False
-        for col in range(col_first, col_last + 1):
-            if blocked[row, col]:
+        base = row * cols
+        for idx in range(base + col_first, base + col_last + 1):
+            if flat[idx]:
                 return False
     return True
 

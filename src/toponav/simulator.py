@@ -1,0 +1,430 @@
+"""The simulator: differential-drive kinematics, disc collisions, and the sonar ring.
+
+``Simulator(world, robot)`` follows Gymnasium's ``reset(seed=...)`` / ``step(action)``
+semantics: the same seed and the same commands give the same observations bit for bit.
+
+One step of ``dt_s`` (32 ms by default, Webots' basic time step) runs in a single numba call:
+
+1. **Wheel limits.** ``Command(v, omega)`` becomes wheel speeds ``(v -+ omega L / 2) / R``;
+   if either exceeds ``max_wheel_speed_radps`` both are scaled by the same factor, which keeps
+   the curvature (the turn/forward ratio) and the sense of the turn.
+2. **Exact arc.** The pose moves along the circular arc of constant ``(v, omega)``, written with
+   the chord ``v dt sinc(omega dt / 2)`` so that straight motion is not a special case.
+3. **Collisions.** The body disc may never overlap an occupied cell (nor leave the raster): a
+   disc overlaps a cell when the nearest point of the cell's square is closer than the body
+   radius (the rule of :mod:`toponav.world.reachability`). The test is O(1) away from walls:
+   a distance field (Euclidean distance transform of the free cells, minus half a cell
+   diagonal so it is a lower bound of the distance to any occupied square) accepts a position
+   at once; near walls the exact disc/square test over the nearby cells decides. The arc is
+   checked at sub-steps of at most a quarter cell; at the first overlap the step fraction is
+   bisected and the robot stops just short of contact, ``collided`` is set and
+   ``collisions`` counts one contact per cut-short step. The turn of that step is still
+   applied (a disc can always turn in place), so a robot pressed against a wall can turn away.
+   Between sub-steps the swept disc can graze a corner by at most ``l^2 / (8 r)`` (``l`` the
+   sub-step, ``r`` the radius: about 0.003 cells for the Khepera); every reported pose is clear.
+4. **Sonar.** The ring of :mod:`toponav.sonar` is cast at the new pose with noise pre-drawn from
+   the simulator's generator (blocks of scans, consumed in order).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from toponav.errors import InvalidParameterError
+from toponav.robot import RobotSpec, load_robot
+from toponav.sonar import DEFAULT_NORMAL_SIGMA_CELLS, SonarRing, ring_kernel, surface_normals
+from toponav.types import Command, Observation, Pose
+from toponav.world.core import World
+from toponav.world.reachability import sample_start_pose, validate_start
+
+__all__ = ["Simulator", "clearance_field"]
+
+_HALF_DIAGONAL = math.sqrt(0.5)
+_SUBSTEP_CELLS = 0.25
+_CONTACT_MARGIN_CELLS = 1e-9
+_BISECTIONS = 30
+_NOISE_BLOCK = 512
+
+# Layout of the parameter vector handed to the step kernel.
+_P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
+_P_RANGE, _P_COSINC = 9, 10
+
+
+def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Lower bound (cells) of the distance from each cell centre to any occupied square.
+
+    Euclidean distance transform of the free cells (outside the raster counts as occupied)
+    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
+
+    Parameters
+    ----------
+    occupied : ndarray of bool, shape (rows, cols)
+
+    Returns
+    -------
+    ndarray of float64, shape (rows, cols)
+    """
+    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
+    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
+    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
+
+
+@njit(cache=True)
+def _disc_is_clear(occ, clear, u, v, radius):
+    """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing."""
+    rows = occ.shape[0]
+    cols = occ.shape[1]
+    col = math.floor(u)
+    row = math.floor(v)
+    if row < 0 or col < 0 or row >= rows or col >= cols:
+        return False
+    need = radius + _CONTACT_MARGIN_CELLS
+    # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
+    if clear[row, col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
+        return True
+    need2 = need * need
+    for r in range(math.floor(v - need), math.floor(v + need) + 1):
+        dv = v - min(max(v, r), r + 1.0)
+        for c in range(math.floor(u - need), math.floor(u + need) + 1):
+            du = u - min(max(u, c), c + 1.0)
+            if du * du + dv * dv < need2 and (
+                r < 0 or c < 0 or r >= rows or c >= cols or occ[r, c]
+            ):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
+    """Pose after driving ``(v, omega)`` for ``tau`` seconds along the exact arc."""
+    half = 0.5 * omega * tau
+    sinc = 1.0 if abs(half) < 1e-9 else math.sin(half) / half
+    chord = v * tau * sinc
+    return x + chord * math.cos(theta + half), y + chord * math.sin(theta + half)
+
+
+@njit(cache=True)
+def _step_kernel(  # noqa: PLR0917
+    occ, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise, noise_row, out
+):
+    """Advance ``state = [x, y, theta, path_m]`` by one step and scan; return collided."""
+    res = params[_P_RES]
+    ox = params[_P_OX]
+    oy = params[_P_OY]
+    rows = params[_P_ROWS]
+    radius = params[_P_RADIUS]
+    wheel = params[_P_WHEEL]
+    axle = params[_P_AXLE]
+    w_max = params[_P_WMAX]
+    dt = params[_P_DT]
+    # Wheel speeds, scaled together so the curvature survives the limit.
+    w_left = (v_cmd - 0.5 * omega_cmd * axle) / wheel
+    w_right = (v_cmd + 0.5 * omega_cmd * axle) / wheel
+    peak = max(abs(w_left), abs(w_right))
+    if peak > w_max:
+        scale = w_max / peak
+        w_left *= scale
+        w_right *= scale
+    v = 0.5 * wheel * (w_left + w_right)
+    omega = wheel * (w_right - w_left) / axle
+
+    x = state[0]
+    y = state[1]
+    theta = state[2]
+    fraction = 1.0
+    collided = False
+    travel_cells = abs(v) * dt / res
+    if travel_cells > 0.0:
+        n_sub = max(1, math.ceil(travel_cells / _SUBSTEP_CELLS))
+        lo = 0.0
+        for k in range(1, n_sub + 1):
+            hi = k / n_sub
+            px, py = _arc_point(x, y, theta, v, omega, hi * dt)
+            if _disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+                lo = hi
+                continue
+            collided = True
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                px, py = _arc_point(x, y, theta, v, omega, mid * dt)
+                if _disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+                    lo = mid
+                else:
+                    hi = mid
+            break
+        fraction = lo
+        if fraction > 0.0:
+            x, y = _arc_point(x, y, theta, v, omega, fraction * dt)
+    theta = (theta + omega * dt + math.pi) % (2.0 * math.pi) - math.pi
+    state[0] = x
+    state[1] = y
+    state[2] = theta
+    state[3] += abs(v) * dt * fraction
+    ring_kernel(
+        occ, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
+        res, noise[noise_row], out,
+    )
+    return collided
+
+
+class Simulator:
+    """A differential-drive robot with a sonar ring in a ground-truth world.
+
+    Parameters
+    ----------
+    world : World
+        The ground truth.
+    robot : RobotSpec or str
+        Profile (or its name, see :func:`toponav.robot.load_robot`).
+    dt_s : float
+        Step length in simulated seconds (> 0); Webots' basic step is 32 ms.
+    seed : int or None
+        Seed of the noise generator; :meth:`reset` may reseed.
+    normal_sigma_cells : float
+        Smoothing of the surface normals for the incidence rule (:mod:`toponav.sonar`);
+        ``0`` uses the raw cell faces.
+
+    Attributes
+    ----------
+    collisions : int
+        Steps cut short by contact since the last reset.
+
+    Examples
+    --------
+    >>> from toponav.frame import GridFrame
+    >>> occ = np.zeros((60, 60), bool); occ[:, 40:] = True
+    >>> sim = Simulator(World("wall", occ, GridFrame((60, 60), 0.01)), "khepera")
+    >>> obs = sim.reset(seed=1, start=Pose(0.2, 0.3, 0.0))
+    >>> for _ in range(200):
+    ...     obs = sim.step(Command(0.075, 0.0))
+    >>> obs.collided, round(obs.pose.x_m + 0.0285, 3)
+    (True, 0.4)
+    """
+
+    def __init__(
+        self,
+        world: World,
+        robot: RobotSpec | str,
+        *,
+        dt_s: float = 0.032,
+        seed: int | None = 0,
+        normal_sigma_cells: float = DEFAULT_NORMAL_SIGMA_CELLS,
+    ) -> None:
+        if not isinstance(world, World):
+            raise InvalidParameterError(f"world must be a World, got {type(world).__name__}")
+        self._robot = robot if isinstance(robot, RobotSpec) else load_robot(robot)
+        if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
+            raise InvalidParameterError(f"dt_s must be > 0, got {dt_s!r}")
+        if not (math.isfinite(normal_sigma_cells) and normal_sigma_cells >= 0):
+            raise InvalidParameterError(
+                f"normal_sigma_cells must be >= 0, got {normal_sigma_cells}"
+            )
+        self._dt_s = float(dt_s)
+        self._sigma = float(normal_sigma_cells)
+        self._ring = SonarRing.from_robot(self._robot)
+        self._geometry = np.ascontiguousarray(self._ring.geometry)
+        self._rng = np.random.default_rng(seed)
+        self._noise = np.zeros((_NOISE_BLOCK, self._ring.count))
+        self._noise_row = _NOISE_BLOCK
+        self._state = np.zeros(4)
+        self._steps = 0
+        self._pose: Pose | None = None
+        self.collisions = 0
+        self._install(world)
+
+    # -- world -------------------------------------------------------------------------
+
+    def _install(self, world: World) -> None:
+        frame = world.frame
+        res = frame.resolution_m
+        self._world = world
+        self._occ = np.ascontiguousarray(world.occupied, dtype=bool)
+        self._clear = clearance_field(self._occ)
+        if self._ring.uses_incidence and self._sigma > 0:
+            self._normals = surface_normals(self._occ, sigma_cells=self._sigma)
+        else:
+            self._normals = np.zeros((1, 1, 1), np.float32)
+        robot = self._robot
+        params = np.zeros(11)
+        params[_P_RES] = res
+        params[_P_OX], params[_P_OY] = frame.origin_xy_m
+        params[_P_ROWS] = frame.rows
+        params[_P_RADIUS] = robot.body_radius_m / res
+        params[_P_WHEEL] = robot.wheel_radius_m
+        params[_P_AXLE] = robot.axle_length_m
+        params[_P_WMAX] = robot.max_wheel_speed_radps
+        params[_P_DT] = self._dt_s
+        params[_P_RANGE] = self._ring.range_m / res
+        params[_P_COSINC] = self._ring.cos_max_incidence
+        self._params = params
+
+    def replace_world(self, world: World) -> None:
+        """Swap the ground truth for one with the same frame (a door closes mid-run).
+
+        The distance field and normals are rebuilt; the pose, clock and counters are kept.
+        If the body now overlaps an occupied cell that is the caller's problem: every
+        translating step is then cut short until a move ends clear (see
+        :meth:`body_is_clear`); turning in place always works.
+
+        Parameters
+        ----------
+        world : World
+            The new ground truth; ``world.frame`` must equal the current frame.
+        """
+        if not isinstance(world, World):
+            raise InvalidParameterError(f"world must be a World, got {type(world).__name__}")
+        if world.frame != self._world.frame:
+            raise InvalidParameterError(
+                f"replace_world needs the same frame, got {world.frame} != {self._world.frame}"
+            )
+        self._install(world)
+
+    def body_is_clear(self) -> bool:
+        """Whether the body at the current pose overlaps no occupied cell."""
+        self._require_reset()
+        x, y = self._state[0], self._state[1]
+        res = self._params[_P_RES]
+        u = (x - self._params[_P_OX]) / res
+        v = self._params[_P_ROWS] - (y - self._params[_P_OY]) / res
+        return bool(_disc_is_clear(self._occ, self._clear, u, v, self._params[_P_RADIUS]))
+
+    # -- episode -----------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, start: Pose | None = None) -> Observation:
+        """Start an episode at ``start`` and return the first observation.
+
+        Parameters
+        ----------
+        seed : int or None
+            Reseeds the noise generator (Gymnasium semantics: ``None`` keeps its state).
+        start : Pose or None
+            Start pose; validated (:func:`toponav.world.reachability.validate_start`).
+            ``None`` draws one with :func:`toponav.world.reachability.sample_start_pose`
+            from the simulator's generator.
+
+        Raises
+        ------
+        StartPoseError
+            If the body at ``start`` overlaps an occupied cell or leaves the map.
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            self._noise_row = _NOISE_BLOCK
+        if start is None:
+            start = sample_start_pose(self._world, self._robot.body_radius_m, self._rng)
+        elif not isinstance(start, Pose):
+            raise InvalidParameterError(f"start must be a Pose, got {type(start).__name__}")
+        validate_start(self._world, start, self._robot.body_radius_m)
+        theta = (float(start.theta_rad) + math.pi) % (2.0 * math.pi) - math.pi
+        self._state[:] = (float(start.x_m), float(start.y_m), theta, 0.0)
+        self._steps = 0
+        self.collisions = 0
+        self._pose = Pose(float(start.x_m), float(start.y_m), theta)
+        ranges = np.empty(self._ring.count)
+        p = self._params
+        res = p[_P_RES]
+        ring_kernel(
+            self._occ, self._normals, self._geometry, (self._pose.x_m - p[_P_OX]) / res,
+            p[_P_ROWS] - (self._pose.y_m - p[_P_OY]) / res, math.cos(theta), math.sin(theta),
+            p[_P_RADIUS], p[_P_RANGE], p[_P_COSINC], res, self._next_noise(), ranges,
+        )
+        return Observation(0.0, self._pose, ranges, False)
+
+    def _next_noise(self) -> NDArray[np.float64]:
+        row = self._noise_row_index()
+        return self._noise[row]
+
+    def _noise_row_index(self) -> int:
+        if self._noise_row >= _NOISE_BLOCK:
+            if self._ring.noise_std_m > 0:
+                self._noise = self._rng.standard_normal(self._noise.shape)
+                self._noise *= self._ring.noise_std_m
+            self._noise_row = 0
+        row = self._noise_row
+        self._noise_row += 1
+        return row
+
+    def step(self, command: Command) -> Observation:
+        """Drive one step with ``command`` (clamped to the wheel limits) and scan.
+
+        Parameters
+        ----------
+        command : Command
+            Forward speed and turn rate; non-finite values are an error.
+
+        Returns
+        -------
+        Observation
+            Time, true pose, ranges and whether contact cut the step short.
+        """
+        if self._pose is None:
+            self._require_reset()
+        v = command.v_mps
+        omega = command.omega_radps
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            raise InvalidParameterError(f"command must be finite, got {command}")
+        row = self._noise_row
+        if row >= _NOISE_BLOCK:
+            row = self._noise_row_index()
+        else:
+            self._noise_row = row + 1
+        ranges = np.empty(self._ring.count)
+        state = self._state
+        collided = _step_kernel(
+            self._occ, self._clear, self._normals, self._geometry, self._params, state,
+            float(v), float(omega), self._noise, row, ranges,
+        )
+        self._steps += 1
+        if collided:
+            self.collisions += 1
+        x, y, theta = state[:3].tolist()
+        self._pose = pose = Pose(x, y, theta)
+        return Observation(self._steps * self._dt_s, pose, ranges, collided)
+
+    def _require_reset(self) -> None:
+        if self._pose is None:
+            raise RuntimeError("call Simulator.reset() before step()")
+
+    # -- read-only state ---------------------------------------------------------------
+
+    @property
+    def world(self) -> World:
+        """The current ground truth."""
+        return self._world
+
+    @property
+    def robot(self) -> RobotSpec:
+        """The robot profile."""
+        return self._robot
+
+    @property
+    def dt_s(self) -> float:
+        """Step length in simulated seconds."""
+        return self._dt_s
+
+    @property
+    def time_s(self) -> float:
+        """Simulated seconds since the last reset."""
+        return self._steps * self._dt_s
+
+    @property
+    def steps(self) -> int:
+        """Steps since the last reset."""
+        return self._steps
+
+    @property
+    def pose(self) -> Pose:
+        """The true pose."""
+        self._require_reset()
+        return self._pose
+
+    @property
+    def path_length_m(self) -> float:
+        """Distance driven since the last reset (metres)."""
+        return float(self._state[3])
