@@ -1,0 +1,295 @@
+"""Chaining a skeleton into node-to-node pixel chains (Szabo, Algorithm 2, corrected).
+
+Algorithm 2 (after Tombre et al. 2000) walks from every node through the skeleton, preferring
+a non-node 4-neighbour, then a node 4-neighbour (end of chain), then a non-node 8-neighbour,
+then a node 8-neighbour. That preference is the same as walking the *reduced* pixel graph in
+which a diagonal link is dropped whenever the two pixels share a 4-neighbour on the skeleton
+(this removes every triangle, so each pixel has a well-defined number of branches). Here:
+
+- a pixel with 0 or 1 reduced neighbours is an **end** node, one with 3 or more is a junction
+  pixel, and every 8-connected cluster of touching junction pixels is **one junction node**;
+- the paper's first fix: a chain never starts from a pixel already consumed by another chain
+  (each chain pixel is consumed once, so a chain is never walked twice);
+- the paper's second fix: a chain ends at the first node pixel it meets and never runs on past
+  it, so each neighbour of a node starts its own chain;
+- a closed ring with no junction becomes a cycle: its first pixel (in raster order) becomes a
+  node of kind ``ring`` with one self-loop chain;
+- a chain with no interior pixel (an end pixel touching a junction, a one-pixel tip) is kept,
+  and chains sharing both end nodes are all kept (the raw chains form a multigraph);
+- every skeleton pixel belongs to exactly one node or is the interior of exactly one chain.
+
+Reference: K. Tombre, C. Ah-Soon, P. Dosch, G. Masini, S. Tabbone, "Stable and robust
+vectorization: how to make the right choices", GREC 1999, LNCS 1941 (2000), pp. 3-18.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from toponav.errors import InvalidParameterError
+
+KIND_END = 0
+KIND_JUNCTION = 1
+KIND_RING = 2
+KIND_NAMES = ("end", "junction", "ring")
+
+_DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1], np.int64)
+_DC = np.array([0, -1, -1, -1, 0, 1, 1, 1], np.int64)
+
+
+@njit(cache=True)
+def _reduced(img, f, step, out):
+    """Reduced neighbours of pixel ``f`` into ``out``; a diagonal counts only without a 4-path."""
+    k = 0
+    for i in range(8):
+        dr = _DR[i]
+        dc = _DC[i]
+        g = f + dr * step + dc
+        if not img[g]:
+            continue
+        if dr != 0 and dc != 0 and (img[f + dr * step] or img[f + dc]):
+            continue
+        out[k] = g
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def _chain_kernel(img, step):
+    """Nodes and chains of a zero-padded flat skeleton; see the module docstring."""
+    n = img.size
+    n_pix = 0
+    for f in range(n):
+        if img[f]:
+            n_pix += 1
+    pix = np.empty(n_pix, np.int64)
+    j = 0
+    for f in range(n):
+        if img[f]:
+            pix[j] = f
+            j += 1
+    nb = np.empty(8, np.int64)
+    deg = np.zeros(n, np.int8)
+    for i in range(n_pix):
+        deg[pix[i]] = _reduced(img, pix[i], step, nb)
+    node_of = np.full(n, -1, np.int32)
+    node_rep = np.empty(n_pix + 1, np.int64)
+    node_kind = np.empty(n_pix + 1, np.int8)
+    n_nodes = 0
+    stack = np.empty(n_pix + 1, np.int64)
+    for i in range(n_pix):
+        f = pix[i]
+        if node_of[f] >= 0 or deg[f] == 2:
+            continue
+        if deg[f] < 2:
+            node_of[f] = n_nodes
+            node_rep[n_nodes] = f
+            node_kind[n_nodes] = 0
+            n_nodes += 1
+            continue
+        # A cluster of touching junction pixels is one node; its representative is the
+        # member closest to the cluster's centroid.
+        node_of[f] = n_nodes
+        top = 0
+        stack[top] = f
+        top += 1
+        head = 0
+        while head < top:
+            g = stack[head]
+            head += 1
+            for k in range(8):
+                h = g + _DR[k] * step + _DC[k]
+                if img[h] and deg[h] >= 3 and node_of[h] < 0:
+                    node_of[h] = n_nodes
+                    stack[top] = h
+                    top += 1
+        sr = 0.0
+        sc = 0.0
+        for m in range(top):
+            sr += stack[m] // step
+            sc += stack[m] % step
+        sr /= top
+        sc /= top
+        best = stack[0]
+        best_d = 1e300
+        for m in range(top):
+            d = (stack[m] // step - sr) ** 2 + (stack[m] % step - sc) ** 2
+            if d < best_d:
+                best_d = d
+                best = stack[m]
+        node_rep[n_nodes] = best
+        node_kind[n_nodes] = 1
+        n_nodes += 1
+    consumed = np.zeros(n, np.bool_)
+    chain_pix = np.empty(2 * n_pix + 2, np.int64)
+    chain_off = np.zeros(2 * n_pix + 2, np.int64)
+    chain_src = np.empty(2 * n_pix + 2, np.int32)
+    chain_dst = np.empty(2 * n_pix + 2, np.int32)
+    n_chains = 0
+    used = 0
+    nb2 = np.empty(8, np.int64)
+    for i in range(n_pix):
+        p = pix[i]
+        a = node_of[p]
+        if a < 0:
+            continue
+        k = _reduced(img, p, step, nb)
+        for t in range(k):
+            q = nb[t]
+            b = node_of[q]
+            if b >= 0:
+                # Two node pixels touching: an edge with no interior pixel, listed once.
+                if b != a and p < q:
+                    chain_pix[used] = p
+                    chain_pix[used + 1] = q
+                    used += 2
+                    chain_src[n_chains] = a
+                    chain_dst[n_chains] = b
+                    n_chains += 1
+                    chain_off[n_chains] = used
+                continue
+            if consumed[q]:
+                continue  # fix 1: never start a chain from a consumed pixel
+            chain_pix[used] = p
+            used += 1
+            prev = p
+            cur = q
+            while True:
+                chain_pix[used] = cur
+                used += 1
+                if node_of[cur] >= 0:
+                    break  # fix 2: a chain stops at the first node it reaches
+                consumed[cur] = True
+                m = _reduced(img, cur, step, nb2)
+                nxt = nb2[0] if nb2[0] != prev else nb2[1]
+                if m < 2:
+                    break
+                prev = cur
+                cur = nxt
+            chain_src[n_chains] = a
+            chain_dst[n_chains] = node_of[chain_pix[used - 1]]
+            n_chains += 1
+            chain_off[n_chains] = used
+    # Rings without any node: the first pixel becomes a node with a self-loop chain.
+    for i in range(n_pix):
+        s = pix[i]
+        if node_of[s] >= 0 or consumed[s]:
+            continue
+        node_of[s] = n_nodes
+        node_rep[n_nodes] = s
+        node_kind[n_nodes] = 2
+        _reduced(img, s, step, nb)
+        chain_pix[used] = s
+        used += 1
+        prev = s
+        cur = nb[0]
+        while True:
+            chain_pix[used] = cur
+            used += 1
+            if cur == s:
+                break
+            consumed[cur] = True
+            _reduced(img, cur, step, nb2)
+            nxt = nb2[0] if nb2[0] != prev else nb2[1]
+            prev = cur
+            cur = nxt
+        chain_src[n_chains] = n_nodes
+        chain_dst[n_chains] = n_nodes
+        n_chains += 1
+        chain_off[n_chains] = used
+        n_nodes += 1
+    return (
+        node_of,
+        node_rep[:n_nodes].copy(),
+        node_kind[:n_nodes].copy(),
+        chain_pix[:used].copy(),
+        chain_off[: n_chains + 1].copy(),
+        chain_src[:n_chains].copy(),
+        chain_dst[:n_chains].copy(),
+    )
+
+
+@dataclass(frozen=True)
+class Chains:
+    """The raw chains of a skeleton (the paper's Fig. 9 graph, as a multigraph).
+
+    Attributes
+    ----------
+    node_rc : ndarray of int, shape (N, 2)
+        ``[row, col]`` of each node's representative pixel.
+    node_kind : ndarray of int8, shape (N,)
+        ``KIND_END``, ``KIND_JUNCTION`` or ``KIND_RING`` (names in ``KIND_NAMES``).
+    node_label : ndarray of int32, shape (rows, cols)
+        Node id of every node pixel (all pixels of a junction cluster), ``-1`` elsewhere.
+    src, dst : ndarray of int, shape (M,)
+        End nodes of each chain (equal for a self-loop).
+    paths : tuple of ndarray, each shape (K, 2)
+        ``[row, col]`` pixels of each chain from a pixel of ``src`` to a pixel of ``dst``;
+        the interior pixels are the chain's own.
+    """
+
+    node_rc: NDArray[np.int64]
+    node_kind: NDArray[np.int8]
+    node_label: NDArray[np.int32]
+    src: NDArray[np.int64]
+    dst: NDArray[np.int64]
+    paths: tuple[NDArray[np.int64], ...]
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes."""
+        return len(self.node_kind)
+
+    @property
+    def n_chains(self) -> int:
+        """Number of chains."""
+        return len(self.paths)
+
+
+def chain_skeleton(skeleton: ArrayLike) -> Chains:
+    """Split a skeleton into nodes and node-to-node pixel chains (Algorithm 2, corrected).
+
+    Parameters
+    ----------
+    skeleton : array_like of bool, shape (rows, cols)
+        A thin skeleton (e.g. from :func:`toponav.topology.thinning.thin`). Thicker input is
+        accepted; its thick parts become junction clusters.
+
+    Returns
+    -------
+    Chains
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sk = np.zeros((3, 7), bool); sk[1, 1:6] = True
+    >>> c = chain_skeleton(sk)
+    >>> c.n_nodes, c.n_chains, len(c.paths[0])
+    (2, 1, 5)
+    """
+    arr = np.asarray(skeleton)
+    if arr.ndim != 2 or arr.dtype != np.bool_:
+        raise InvalidParameterError(
+            f"skeleton must be a 2-D boolean array, got shape {arr.shape} dtype {arr.dtype}"
+        )
+    rows, cols = arr.shape
+    padded = np.zeros((rows + 2, cols + 2), np.uint8)
+    padded[1:-1, 1:-1] = arr
+    step = cols + 2
+    node_of, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(padded.reshape(-1), step)
+    node_rc = np.stack([rep // step - 1, rep % step - 1], axis=1).astype(np.int64)
+    rc = np.stack([cpix // step - 1, cpix % step - 1], axis=1).astype(np.int64)
+    paths = tuple(rc[coff[i] : coff[i + 1]] for i in range(len(csrc)))
+    label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
+    return Chains(
+        node_rc=node_rc.reshape(-1, 2),
+        node_kind=kind,
+        node_label=label,
+        src=csrc.astype(np.int64),
+        dst=cdst.astype(np.int64),
+        paths=paths,
+    )

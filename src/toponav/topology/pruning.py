@@ -1,0 +1,261 @@
+"""Pruning of the chain graph: spurs, and tips that run into unexplored space.
+
+The paper (section 3.3) prunes "especially near to unexplored regions": a robot sent to an end
+node next to unknown cells could run into a wall it has not seen. Here pruning works on the
+chains (pixel paths) *before* splitting, so that two chains joined at a former junction are
+re-split, and every final segment is checked against the free space.
+
+- **Spurs**: a chain from an end node (degree 1) to a junction (degree >= 3) is removed when it
+  is no longer than ``prune_length_m`` or than ``spur_clearance_ratio`` times the corridor
+  half-width at its junction (the exact Euclidean distance from the junction to the nearest
+  blocked cell). Those are the branches thinning grows toward wall bumps and room corners.
+  All spurs of a round go at once; junctions left with two chains are merged away; rounds
+  repeat until nothing changes.
+- **Unknown**: the tip of a chain ending in an end node is cut back to the first pixel at least
+  ``unknown_margin_m`` from any unknown cell; a leaf chain lying wholly within the margin is
+  removed (or, if it is its component's only chain, reduced to its pixel farthest from the
+  unknown).
+
+Only leaf chains are ever removed and a junction node always stays, so pruning never
+disconnects a graph component and never removes one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+_SQRT2 = float(np.sqrt(2.0))
+
+
+@njit(cache=True)
+def _length_kernel(path):
+    total = 0.0
+    for i in range(path.shape[0] - 1):
+        dr = abs(path[i + 1, 0] - path[i, 0])
+        dc = abs(path[i + 1, 1] - path[i, 1])
+        lo = min(dr, dc)
+        total += max(dr, dc) - lo + _SQRT2 * lo
+    return total
+
+
+def path_length_cells(path: NDArray[np.int64]) -> float:
+    """Length of a pixel path in cells (steps of 1 or sqrt(2) between successive pixels)."""
+    return float(_length_kernel(np.asarray(path, dtype=np.int64)))
+
+
+class NearestCells:
+    """Exact Euclidean distance (cells, centre to centre) from query cells to a mask's cells.
+
+    Only the True cells bordering a False cell can be nearest, so the tree holds just those.
+    With ``border`` the cells just outside the raster count as True too. Distances are ``inf``
+    when the mask is empty.
+    """
+
+    def __init__(self, mask: NDArray[np.bool_], *, border: bool) -> None:
+        padded = np.pad(mask, 1, constant_values=border)
+        core = padded[1:-1, 1:-1] & ~(
+            padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
+        )
+        pts = np.argwhere(core)
+        if border:
+            rows, cols = mask.shape
+            r = np.arange(-1, rows + 1)
+            c = np.arange(-1, cols + 1)
+            ring = np.concatenate([
+                np.stack([r, np.full_like(r, -1)], 1),
+                np.stack([r, np.full_like(r, cols)], 1),
+                np.stack([np.full_like(c, -1), c], 1),
+                np.stack([np.full_like(c, rows), c], 1),
+            ])
+            pts = np.concatenate([pts, ring])
+        self._tree = cKDTree(pts) if len(pts) else None
+
+    def __call__(self, query_rc: NDArray) -> NDArray[np.float64]:
+        """Distances of ``(n, 2)`` query cells."""
+        query = np.asarray(query_rc, dtype=float).reshape(-1, 2)
+        if self._tree is None or len(query) == 0:
+            return np.full(len(query), np.inf)
+        return np.asarray(self._tree.query(query)[0], dtype=float)
+
+
+@dataclass
+class ChainGraph:
+    """Mutable working graph of chains; private to the topology package's pipeline.
+
+    ``paths[e]`` always starts at ``node_rc[src[e]]`` and ends at ``node_rc[dst[e]]``.
+    """
+
+    node_rc: dict[int, tuple[int, int]]
+    node_ring: set[int]
+    edges: dict[int, list] = field(default_factory=dict)  # eid -> [src, dst, path]
+    incident: dict[int, list[int]] = field(default_factory=dict)
+    next_id: int = 0
+
+    @classmethod
+    def from_chains(cls, chains) -> ChainGraph:
+        """Working copy of :class:`toponav.topology.chaining.Chains`, paths end at node pixels."""
+        rc = {i: (int(r), int(c)) for i, (r, c) in enumerate(chains.node_rc)}
+        ring = {i for i, k in enumerate(chains.node_kind) if k == 2}
+        g = cls(node_rc=rc, node_ring=ring)
+        for i in rc:
+            g.incident[i] = []
+        for a, b, path in zip(chains.src, chains.dst, chains.paths, strict=True):
+            g.add_edge(int(a), int(b), np.asarray(path, dtype=np.int64))
+        return g
+
+    def add_edge(self, a: int, b: int, path: NDArray[np.int64]) -> None:
+        """Add a chain, anchoring its ends at the node pixels."""
+        ra = self.node_rc[a]
+        rb = self.node_rc[b]
+        first = path[0]
+        if first[0] != ra[0] or first[1] != ra[1]:
+            path = np.concatenate([np.array([ra], np.int64), path])
+        last = path[-1]
+        if last[0] != rb[0] or last[1] != rb[1]:
+            path = np.concatenate([path, np.array([rb], np.int64)])
+        eid = self.next_id
+        self.next_id += 1
+        self.edges[eid] = [a, b, path]
+        self.incident[a].append(eid)
+        self.incident[b].append(eid)
+
+    def remove_edge(self, eid: int) -> None:
+        """Remove a chain (its end nodes stay)."""
+        a, b, _ = self.edges.pop(eid)
+        self.incident[a].remove(eid)
+        self.incident[b].remove(eid)
+
+    def degree(self, n: int) -> int:
+        """Number of chain ends at a node (a self-loop counts twice)."""
+        return len(self.incident[n])
+
+    def remove_node(self, n: int) -> None:
+        """Remove a node without chains."""
+        del self.node_rc[n]
+        del self.incident[n]
+        self.node_ring.discard(n)
+
+    def oriented(self, eid: int, start: int) -> NDArray[np.int64]:
+        """Path of a chain read from node ``start``."""
+        a, _, path = self.edges[eid]
+        return path if a == start else path[::-1]
+
+    def merge_degree_two(self) -> None:
+        """Join the two chains of every node with exactly two distinct chains."""
+        for n in sorted(self.node_rc):
+            inc = self.incident.get(n)
+            if inc is None or len(inc) != 2 or inc[0] == inc[1]:
+                continue
+            e1, e2 = inc
+            p1 = self.oriented(e1, n)[::-1]  # ... -> n
+            p2 = self.oriented(e2, n)  # n -> ...
+            a = self.other(e1, n)
+            b = self.other(e2, n)
+            self.remove_edge(e1)
+            self.remove_edge(e2)
+            self.remove_node(n)
+            self.add_edge(a, b, np.concatenate([p1, p2[1:]]))
+            if a == b:
+                self.node_ring.add(a)
+
+    def other(self, eid: int, n: int) -> int:
+        """The end of chain ``eid`` that is not ``n`` (``n`` for a self-loop)."""
+        a, b, _ = self.edges[eid]
+        return b if a == n else a
+
+
+def prune_spurs(
+    g: ChainGraph,
+    blocked: NDArray[np.bool_],
+    *,
+    prune_length_cells: float,
+    spur_clearance_ratio: float,
+    max_rounds: int = 100,
+) -> int:
+    """Remove spurs until stable (see the module docstring); returns the number removed."""
+    removed = 0
+    half_width = NearestCells(blocked, border=True)
+    for _ in range(max_rounds):
+        spurs = []
+        junctions = []
+        for eid, (a, b, path) in g.edges.items():
+            if a == b:
+                continue
+            da, db = g.degree(a), g.degree(b)
+            if da == 1 and db >= 3:
+                spurs.append((eid, a, b, path))
+                junctions.append(g.node_rc[b])
+            elif db == 1 and da >= 3:
+                spurs.append((eid, b, a, path))
+                junctions.append(g.node_rc[a])
+        if not spurs:
+            break
+        clearance = half_width(np.array(junctions))
+        cut = [
+            (eid, tip)
+            for (eid, tip, _, path), half in zip(spurs, clearance, strict=True)
+            if path_length_cells(path) <= max(prune_length_cells, spur_clearance_ratio * half)
+        ]
+        if not cut:
+            break
+        for eid, tip in cut:
+            g.remove_edge(eid)
+            g.remove_node(tip)
+        removed += len(cut)
+        g.merge_degree_two()
+    return removed
+
+
+def prune_unknown(
+    g: ChainGraph, unknown: NDArray[np.bool_], *, margin_cells: float, max_rounds: int = 100
+) -> int:
+    """Cut leaf chains back from unknown cells (see the module docstring); returns cuts made."""
+    if not unknown.any():
+        return 0
+    changes = 0
+    to_unknown = NearestCells(unknown, border=False)
+    for _ in range(max_rounds):
+        changed = False
+        for eid in sorted(g.edges):
+            if eid not in g.edges:
+                continue
+            a, b, _ = g.edges[eid]
+            if a == b:
+                continue
+            for tip, base in ((a, b), (b, a)):
+                if eid not in g.edges or g.degree(tip) != 1:
+                    continue
+                path = g.oriented(eid, tip)
+                dist = to_unknown(path)
+                if dist[0] >= margin_cells:
+                    continue
+                far = np.flatnonzero(dist >= margin_cells)
+                changed = True
+                changes += 1
+                g.remove_edge(eid)
+                if len(far):
+                    # Move the tip node back to the first pixel far enough from unknown.
+                    k = int(far[0])
+                    g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
+                    if k < len(path) - 1:
+                        g.add_edge(tip, base, path[k:])
+                    elif g.degree(base) == 0:
+                        g.remove_node(base)  # the tip moved onto the base node
+                    else:
+                        g.remove_node(tip)
+                elif g.degree(base) >= 1:
+                    g.remove_node(tip)
+                else:
+                    # The component's only chain: keep its pixel farthest from the unknown.
+                    k = int(np.argmax(dist))
+                    g.remove_node(base)
+                    g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
+        g.merge_degree_two()
+        if not changed:
+            break
+    return changes

@@ -1,0 +1,275 @@
+"""Thinning of the free space to a one-pixel-wide skeleton (Szabo, Algorithm 1).
+
+The published rule (Hilditch-type, after Jain 1989) deletes a foreground pixel ``P1`` when
+
+- ``2 <= NZ(P1) <= 6`` (non-zero neighbours),
+- ``Z0(P1) = 1`` (zero-to-nonzero transitions in ``P2, P3, ..., P9, P2``),
+- ``P2 * P4 * P8 = 0`` or ``Z0(P2) != 1``,
+- ``P2 * P4 * P6 = 0`` or ``Z0(P4) != 1``,
+
+evaluated for all pixels of a pass on the image as it was at the start of the pass.
+Neighbours are labelled counter-clockwise as in the paper, starting north:
+``P2 = N, P3 = NW, P4 = W, P5 = SW, P6 = S, P7 = SE, P8 = E, P9 = NE`` (image rows grow
+downwards, so "north" is row - 1).
+
+Applied fully in parallel, that rule is not topology-preserving: every pixel of a 2 x 2 block
+satisfies it, so an empty room (a region without holes) shrinks to nothing, and 2-pixel-thick
+staircases survive. Three documented steps make it usable:
+
+1. **Guarded parallel deletion.** Candidates are *marked* in parallel with the published rule;
+   each marked pixel is then deleted only if it is still deletable (``Z0 = 1`` and
+   ``2 <= NZ <= 6``) in the current image. Such a pixel is a simple point for the
+   (foreground 8, background 4) connectivity pair, so every deletion keeps the number of
+   8-connected components and of 4-connected holes; a region never vanishes (its last pixels
+   have ``NZ < 2``) and an empty room ends as its medial line or centre point.
+2. **Irreducibility.** After the passes converge, every remaining pixel that is simple (one
+   8-connected run of neighbours, a 4-adjacent background pixel) and not an end point
+   (``NZ >= 2``) is deleted sequentially. This removes the staircase corners
+   (``Z0 = 2`` but 8-simple) and 2 x 2 blocks, so the result is one pixel wide; a 2 x 2 block
+   remains only where each of its pixels is needed for connectivity.
+3. **Work where the pixels are.** Each pass visits only a list of border pixels; the next list
+   is the foreground within the 5 x 5 window of a deleted pixel (the rule reads ``Z0(P2)`` and
+   ``Z0(P4)``, two pixels away), so a whole run costs O(free cells), not O(passes x image).
+
+Reference: A. K. Jain, *Fundamentals of Digital Image Processing*, Prentice Hall 1989, 9.9;
+C. J. Hilditch, "Linear skeletons from square cupboards", Machine Intelligence 4, 1969.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from toponav.errors import InvalidParameterError
+
+# Offsets (drow, dcol) of P2..P9, counter-clockwise from north (the paper's labelling).
+NEIGHBOUR_OFFSETS = np.array(
+    [(-1, 0), (-1, -1), (0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1)], dtype=np.int64
+)
+_PAD = 2  # the rule reads pixels two away (the neighbours of P2 and P4)
+
+
+def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray]:
+    """Lookup tables indexed by the 8-bit neighbour code (bit k set <=> P(k+2) non-zero).
+
+    Returns NZ, Z0 (paper's transition count) and SIMPLE (8/4 simple point: exactly one
+    8-connected component among the neighbours and a 4-adjacent background neighbour).
+    """
+    nz = np.zeros(256, np.int64)
+    z0 = np.zeros(256, np.int64)
+    simple = np.zeros(256, np.bool_)
+    offs = [tuple(o) for o in NEIGHBOUR_OFFSETS]
+    for code in range(256):
+        bits = [(code >> k) & 1 for k in range(8)]
+        nz[code] = sum(bits)
+        z0[code] = sum(1 for k in range(8) if bits[k] == 0 and bits[(k + 1) % 8] == 1)
+        # 8-components among the set neighbours (union-find on at most 8 positions).
+        parent = list(range(8))
+
+        def find(i: int, parent: list[int] = parent) -> int:
+            while parent[i] != i:
+                i = parent[i]
+            return i
+
+        on = [k for k in range(8) if bits[k]]
+        for i in on:
+            for j in on:
+                if i < j and max(abs(offs[i][0] - offs[j][0]), abs(offs[i][1] - offs[j][1])) == 1:
+                    parent[find(i)] = find(j)
+        components = len({find(k) for k in on})
+        four_background = any(bits[k] == 0 for k in (0, 2, 4, 6))
+        simple[code] = components == 1 and four_background
+    return nz, z0, simple
+
+
+_NZ, _Z0, _SIMPLE = _neighbour_tables()
+
+
+@njit(cache=True, inline="always")
+def _code(img, flat, step):
+    """8-bit neighbour code of the pixel at flat index ``flat`` (row stride ``step``)."""
+    c = 0
+    if img[flat - step]:
+        c |= 1
+    if img[flat - step - 1]:
+        c |= 2
+    if img[flat - 1]:
+        c |= 4
+    if img[flat + step - 1]:
+        c |= 8
+    if img[flat + step]:
+        c |= 16
+    if img[flat + step + 1]:
+        c |= 32
+    if img[flat + 1]:
+        c |= 64
+    if img[flat - step + 1]:
+        c |= 128
+    return c
+
+
+@njit(cache=True)
+def _thin_kernel(img, step, guarded, nz_t, z0_t, simple_t):  # noqa: PLR0917
+    """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count."""
+    n = img.size
+    n_fg = 0
+    for f in range(n):
+        if img[f]:
+            n_fg += 1
+    stamp = np.zeros(n, np.int32)
+    todo = np.empty(n_fg, np.int64)
+    count = 0
+    for f in range(n):
+        if img[f] and nz_t[_code(img, f, step)] <= 6:
+            todo[count] = f
+            count += 1
+    marked = np.empty(n_fg, np.int64)
+    passes = 0
+    while count > 0:
+        passes += 1
+        # Parallel marking: every test reads the image as it was at the start of the pass.
+        n_marked = 0
+        for i in range(count):
+            f = todo[i]
+            code = _code(img, f, step)
+            nz = nz_t[code]
+            if nz < 2 or nz > 6 or z0_t[code] != 1:
+                continue
+            p2 = code & 1
+            p4 = (code >> 2) & 1
+            p6 = (code >> 4) & 1
+            p8 = (code >> 6) & 1
+            if p2 and p4 and p8 and z0_t[_code(img, f - step, step)] == 1:
+                continue
+            if p2 and p4 and p6 and z0_t[_code(img, f - 1, step)] == 1:
+                continue
+            marked[n_marked] = f
+            n_marked += 1
+        if n_marked == 0:
+            break
+        # Deletion; the guard keeps only pixels still simple in the current image.
+        n_deleted = 0
+        for i in range(n_marked):
+            f = marked[i]
+            if guarded:
+                code = _code(img, f, step)
+                nz = nz_t[code]
+                if nz < 2 or nz > 6 or z0_t[code] != 1:
+                    continue
+            img[f] = 0
+            marked[n_deleted] = f
+            n_deleted += 1
+        # Next pass: the pixels whose test reads a deleted pixel. P reads its 3 x 3 window
+        # and those of P2 (north) and P4 (west), so a deletion at D affects P in
+        # D + {rows -1..1, cols -1..2} union D + {rows -1..2, cols -1..1} (15 pixels).
+        count = 0
+        for i in range(n_deleted):
+            f = marked[i]
+            for dr in range(-1, 3):
+                base = f + dr * step
+                for dc in range(-1, 3):
+                    if dr == 2 and dc == 2:
+                        continue
+                    g = base + dc
+                    if img[g] and stamp[g] != passes:
+                        stamp[g] = passes
+                        todo[count] = g
+                        count += 1
+    if guarded:
+        _irreducible(img, step, nz_t, simple_t)
+    return passes
+
+
+@njit(cache=True)
+def _irreducible(img, step, nz_t, simple_t):
+    """Delete, sequentially, every simple pixel that is not an end point (until none is left)."""
+    n = img.size
+    n_sk = 0
+    for f in range(n):
+        if img[f]:
+            n_sk += 1
+    # A pixel is queued at most once at a time, so a ring buffer of n_sk entries suffices.
+    size = max(n_sk, 1)
+    queue = np.empty(size, np.int64)
+    queued = np.zeros(n, np.bool_)
+    head = 0
+    tail = 0
+    for f in range(n):
+        if img[f]:
+            queue[tail] = f
+            queued[f] = True
+            tail += 1
+    while head < tail:
+        f = queue[head % size]
+        head += 1
+        queued[f] = False
+        if not img[f]:
+            continue
+        code = _code(img, f, step)
+        if nz_t[code] >= 2 and simple_t[code]:
+            img[f] = 0
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    g = f + dr * step + dc
+                    if img[g] and not queued[g]:
+                        queued[g] = True
+                        queue[tail % size] = g
+                        tail += 1
+
+
+def _validate(free: ArrayLike) -> NDArray[np.bool_]:
+    arr = np.asarray(free)
+    if arr.ndim != 2:
+        raise InvalidParameterError(f"free must be a 2-D array, got shape {arr.shape}")
+    if arr.dtype != np.bool_:
+        raise InvalidParameterError(f"free must be a boolean array, got dtype {arr.dtype}")
+    return arr
+
+
+def _run(free: NDArray[np.bool_], guarded: bool) -> tuple[NDArray[np.bool_], int]:
+    rows, cols = free.shape
+    padded = np.zeros((rows + 2 * _PAD, cols + 2 * _PAD), np.uint8)
+    padded[_PAD:-_PAD, _PAD:-_PAD] = free
+    passes = _thin_kernel(padded.reshape(-1), padded.shape[1], guarded, _NZ, _Z0, _SIMPLE)
+    return padded[_PAD:-_PAD, _PAD:-_PAD].view(np.bool_).copy(), int(passes)
+
+
+def thin(free: ArrayLike) -> NDArray[np.bool_]:
+    """One-pixel-wide, topology-preserving skeleton of a boolean mask (Algorithm 1, fixed).
+
+    Parameters
+    ----------
+    free : array_like of bool, shape (rows, cols)
+        True on the cells to thin (the free space). Not modified. Cells outside the array
+        count as background.
+
+    Returns
+    -------
+    ndarray of bool
+        The skeleton: a subset of ``free`` with the same number of 8-connected components and
+        of 4-connected holes, in which every pixel is an end point or is needed for
+        connectivity (no staircase corner, no removable 2 x 2 block).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> room = np.ones((5, 9), bool)
+    >>> int(thin(room).sum()) > 0   # the published rule would erase the empty room
+    True
+    """
+    return _run(_validate(free), True)[0]
+
+
+def thin_passes(free: ArrayLike) -> tuple[NDArray[np.bool_], int]:
+    """:func:`thin`, also returning the number of parallel passes Algorithm 1 took."""
+    return _run(_validate(free), True)
+
+
+def thin_published(free: ArrayLike) -> NDArray[np.bool_]:
+    """Algorithm 1 exactly as published: parallel passes, no guard, no irreducibility step.
+
+    Kept for comparison and for the regression tests of its defects (an empty room vanishes,
+    2-pixel staircases remain).
+    """
+    return _run(_validate(free), False)[0]
