@@ -1,0 +1,133 @@
+"""``toponav run``: one exploration, written to an output folder."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from toponav.errors import InvalidParameterError
+from toponav.explore.registry import planner_names
+
+DEFAULT_WORLD = "office"
+DEFAULT_PLANNER = "topological"
+DEFAULT_OUT = "out/run"
+
+
+def _parse_start(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidParameterError(f"--start must be X,Y,THETA (metres, radians), got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``run`` command."""
+    parser = subparsers.add_parser(
+        "run",
+        help="explore one world with one planner and write result.json, the map and pictures",
+        description=(
+            "Run one exploration: the robot starts in an unknown world, builds an occupancy "
+            "grid from its sonars and explores until the planner declares the world explored "
+            "(or gets stuck, or the simulated time runs out). Writes DIR/result.json, "
+            "DIR/map.yaml + map.pgm, DIR/graph.json (topological planner) and pictures."
+        ),
+    )
+    parser.add_argument(
+        "--world", default=DEFAULT_WORLD, help=f"arena name or map file (default {DEFAULT_WORLD})"
+    )
+    parser.add_argument(
+        "--planner",
+        default=DEFAULT_PLANNER,
+        choices=planner_names(),
+        help=f"exploration method (default {DEFAULT_PLANNER})",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="noise and start seed (default 0)")
+    parser.add_argument(
+        "--start",
+        default=None,
+        metavar="X,Y,THETA",
+        help="start pose in metres and radians (default: drawn from the seed)",
+    )
+    parser.add_argument(
+        "--max-sim-time",
+        type=float,
+        default=3600.0,
+        metavar="SECONDS",
+        help="simulated-time budget (default 3600)",
+    )
+    parser.add_argument(
+        "--robot", default="khepera", help="robot profile name or YAML (default khepera)"
+    )
+    parser.add_argument(
+        "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress line, no summary")
+    parser.set_defaults(handler=handle)
+
+
+class _Progress:
+    """A progress line on stderr, redrawn at most every 0.2 s of wall time."""
+
+    def __init__(self, budget_s: float) -> None:
+        self.budget_s = budget_s
+        self.last_wall = 0.0
+        self.shown = False
+
+    def __call__(self, t_s: float, coverage: float) -> None:
+        now = time.perf_counter()
+        if now - self.last_wall < 0.2:
+            return
+        self.last_wall = now
+        self.shown = True
+        sys.stderr.write(
+            f"\r  sim {t_s / 60:6.1f} min / {self.budget_s / 60:.0f}  coverage {coverage:6.1%}"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the exploration and write the outputs."""
+    from toponav.experiment.episode import EpisodeConfig, run_episode  # noqa: PLC0415
+    from toponav.experiment.outputs import write_run_outputs  # noqa: PLC0415
+    from toponav.world import load_world  # noqa: PLC0415
+
+    start = _parse_start(args.start) if args.start is not None else None
+    config = EpisodeConfig(
+        world=args.world,
+        planner=args.planner,
+        seed=args.seed,
+        start=start,
+        robot=args.robot,
+        max_sim_time_s=args.max_sim_time,
+    )
+    progress = None if args.quiet else _Progress(args.max_sim_time)
+    try:
+        result = run_episode(config, record_trace=True, progress=progress, frame_interval_s=1e12)
+    finally:
+        if progress is not None:
+            progress.close()
+    out = Path(args.out)
+    write_run_outputs(result, out, load_world(args.world))
+    if not args.quiet:
+        bound = result.lower_bound_s
+        ratio = f" ({result.sim_time_s / bound:.1f}x the lower bound)" if bound > 0 else ""
+        print(
+            f"{result.world} / {result.planner} / seed {result.seed}: {result.status} after "
+            f"{result.sim_time_s / 60:.2f} sim min{ratio}, coverage {result.coverage:.4f}, "
+            f"collisions {result.collisions}, {result.real_time_factor:.0f}x real time "
+            f"-> {out / 'result.json'}"
+        )
+        if result.reason:
+            print(f"  reason: {result.reason}")
+    return 0

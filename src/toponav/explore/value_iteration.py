@@ -1,0 +1,462 @@
+"""Exploration by value iteration: Szabo's metric baseline (section 2.2, Fig. 4).
+
+Every ``replan_interval_s`` of simulated time, and whenever the robot reaches the goal
+region, the cost matrix of :mod:`toponav.explore.costfield` is recomputed on the current
+grid. Between replans the robot drives by the paper's resultant of three terms:
+
+1. the cost-matrix gradient: the steepest-descent chain from the robot's cell, followed for
+   ``lookahead_cells`` cells, aimed at its farthest point still in straight view within
+   configuration space (the descent direction smoothed over a few cells);
+2. the robot's current heading (inertia, ``heading_weight``);
+3. the sonar avoidance term of :mod:`toponav.explore.behaviours` (``avoid_weight``),
+
+turned into wheel speeds by :func:`toponav.explore.behaviours.heading_command`.
+
+Termination: ``complete`` when the robot's configuration-space component holds no goal
+(no reachable unexplored cell; the reason says whether unknown cells remain that no place
+the body fits can see); ``stuck`` when neither the known map grows nor the cost-to-goal
+falls for ``stuck_timeout_s``. A goal region reached without its frontier resolving for
+``goal_dwell_s`` is given up (those frontier cells are ignored), so the robot never circles
+an unresolvable cell forever.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from toponav.errors import require
+from toponav.explore.base import ExplorerStats, ExplorerStatus
+from toponav.explore.behaviours import (
+    DriveParams,
+    ProgressMonitor,
+    avoidance_vector,
+    heading_command,
+    observe_progress,
+    sonar_geometry,
+)
+from toponav.explore.costfield import CostField, cost_to_unexplored, disc_offsets
+from toponav.types import Command
+
+
+@njit(cache=True)
+def _clear_in_field(cost, r0, c0, r1, c1):  # pragma: no cover - compiled
+    """Whether every cell the centre-to-centre segment crosses has a finite cost.
+
+    A segment through a cell corner may pass between two blocked cells: configuration space
+    already keeps the clearance, as do the diagonal moves of the field itself.
+    """
+    dr = r1 - r0
+    dc = c1 - c0
+    r = r0
+    c = c0
+    sr = 1 if dr > 0 else -1
+    sc = 1 if dc > 0 else -1
+    nr = abs(dr)
+    nc = abs(dc)
+    ir = 0
+    ic = 0
+    while ir < nr or ic < nc:
+        lhs = (2 * ir + 1) * nc
+        rhs = (2 * ic + 1) * nr
+        if ic >= nc or (ir < nr and lhs < rhs):
+            r += sr
+            ir += 1
+        elif ir >= nr or rhs < lhs:
+            c += sc
+            ic += 1
+        else:
+            r += sr
+            c += sc
+            ir += 1
+            ic += 1
+        if not np.isfinite(cost[r, c]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _descend(cost, u, v, lookahead, search):  # pragma: no cover - compiled
+    """Aim point of the steepest-descent chain from the cell under image point (u, v).
+
+    Returns ``(du, dv, cost_here, status)``: the image-frame offset from (u, v) to the aim
+    point, the cost at the start cell, and status 0 = no field cell near the robot,
+    1 = descending, 2 = standing in the goal region.
+    """
+    rows, cols = cost.shape
+    r = math.floor(v)
+    c = math.floor(u)
+    br = -1
+    bc = -1
+    if 0 <= r < rows and 0 <= c < cols and np.isfinite(cost[r, c]):
+        br = r
+        bc = c
+    else:
+        best = np.inf
+        for rr in range(r - search, r + search + 1):
+            for cc in range(c - search, c + search + 1):
+                if 0 <= rr < rows and 0 <= cc < cols and np.isfinite(cost[rr, cc]):
+                    d = (rr + 0.5 - v) ** 2 + (cc + 0.5 - u) ** 2
+                    if d < best:
+                        best = d
+                        br = rr
+                        bc = cc
+    if br < 0:
+        return 0.0, 0.0, np.inf, 0
+    here = cost[br, bc]
+    if here == 0.0:
+        return 0.0, 0.0, 0.0, 2
+    diag = math.sqrt(2.0)
+    cr = br
+    cc_ = bc
+    ar = br
+    ac = bc
+    for _ in range(lookahead):
+        cur = cost[cr, cc_]
+        if cur == 0.0:
+            break
+        best_v = cur
+        nr = cr
+        nc = cc_
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr = cr + dr
+                cc = cc_ + dc
+                if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                    continue
+                val = cost[rr, cc] + (diag if dr != 0 and dc != 0 else 1.0)
+                if val < best_v - 1e-9 or (nr == cr and nc == cc_ and val <= best_v + 1e-9):
+                    best_v = val
+                    nr = rr
+                    nc = cc
+        if nr == cr and nc == cc_:
+            break
+        cr = nr
+        cc_ = nc
+        if (ar == br and ac == bc) or _clear_in_field(cost, br, bc, cr, cc_):
+            ar = cr
+            ac = cc_
+    return ac + 0.5 - u, ar + 0.5 - v, here, 1
+
+
+@njit(cache=True)
+def _mark_echoes(hits, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
+    """Record the cell of every echo in ``hits``; clear the cells under the body.
+
+    Returns the number of cells newly marked.
+    """
+    rows, cols = hits.shape
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    added = 0
+    for k in range(ranges.shape[0]):
+        d = ranges[k]
+        if d >= range_m:
+            continue
+        mx = cos_a[k] * ct - sin_a[k] * st
+        my = cos_a[k] * st + sin_a[k] * ct
+        # Half a cell past the echo distance: the reflecting face is at d, its cell behind.
+        t = body_cells + d / res_m + 0.5
+        c = math.floor(u + t * mx)
+        r = math.floor(v - t * my)
+        if 0 <= r < rows and 0 <= c < cols and not hits[r, c]:
+            hits[r, c] = True
+            added += 1
+    b2 = body_cells * body_cells
+    for r in range(
+        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
+    ):
+        for c in range(
+            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
+        ):
+            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
+                hits[r, c] = False
+    return added
+
+
+class ValueIterationExplorer:
+    """The paper's value-iteration explorer (section 2.2).
+
+    Parameters
+    ----------
+    replan_interval_s : float
+        Simulated seconds between cost-matrix computations (also replanned on arrival).
+    clearance_m : float
+        Extra margin added to the body radius for configuration space.
+    goal_reach_m : float
+        A cell is a goal when a frontier cell lies within ``body + clearance + goal_reach``
+        of it in straight view.
+    lookahead_cells : int
+        Length of the descent chain the gradient direction is smoothed over.
+    gradient_weight, heading_weight, avoid_weight : float
+        Weights of the resultant's three terms.
+    avoid_influence_m : float
+        Echoes nearer than this (from the body edge) push the robot away.
+    goal_dwell_s : float
+        Time in a goal region whose frontier does not resolve before it is given up.
+    stuck_timeout_s : float
+        Time without progress before the explorer reports ``stuck``.
+    speed_fraction, turn_gain_per_s : float
+        Passed to :class:`~toponav.explore.behaviours.DriveParams`.
+    """
+
+    name = "value-iteration"
+
+    def __init__(
+        self,
+        *,
+        replan_interval_s: float = 2.0,
+        clearance_m: float = 0.01,
+        goal_reach_m: float = 0.02,
+        lookahead_cells: int = 10,
+        gradient_weight: float = 1.0,
+        heading_weight: float = 0.2,
+        avoid_weight: float = 1.0,
+        avoid_influence_m: float = 0.03,
+        goal_dwell_s: float = 1.0,
+        stuck_timeout_s: float = 60.0,
+        speed_fraction: float = 1.0,
+        turn_gain_per_s: float = 4.0,
+    ) -> None:
+        for key, value in (
+            ("replan_interval_s", replan_interval_s),
+            ("goal_dwell_s", goal_dwell_s),
+            ("stuck_timeout_s", stuck_timeout_s),
+            ("avoid_influence_m", avoid_influence_m),
+            ("gradient_weight", gradient_weight),
+        ):
+            require(math.isfinite(value) and value > 0, f"{key} must be > 0, got {value!r}")
+        for key, value in (
+            ("clearance_m", clearance_m),
+            ("goal_reach_m", goal_reach_m),
+            ("heading_weight", heading_weight),
+            ("avoid_weight", avoid_weight),
+        ):
+            require(math.isfinite(value) and value >= 0, f"{key} must be >= 0, got {value!r}")
+        require(
+            isinstance(lookahead_cells, int) and lookahead_cells >= 1,
+            f"lookahead_cells must be an int >= 1, got {lookahead_cells!r}",
+        )
+        self.replan_interval_s = float(replan_interval_s)
+        self.clearance_m = float(clearance_m)
+        self.goal_reach_m = float(goal_reach_m)
+        self.lookahead_cells = int(lookahead_cells)
+        self.gradient_weight = float(gradient_weight)
+        self.heading_weight = float(heading_weight)
+        self.avoid_weight = float(avoid_weight)
+        self.avoid_influence_m = float(avoid_influence_m)
+        self.goal_dwell_s = float(goal_dwell_s)
+        self.stuck_timeout_s = float(stuck_timeout_s)
+        self.drive = DriveParams(speed_fraction=speed_fraction, turn_gain_per_s=turn_gain_per_s)
+        self._robot = None
+
+    # -- protocol -------------------------------------------------------------------------
+    def reset(self, robot: Any) -> None:
+        """Forget the plan and counters; remember the robot."""
+        self._robot = robot
+        self._geometry = sonar_geometry(robot)
+        self._field: CostField | None = None
+        self._ignored: np.ndarray | None = None
+        self._next_replan_s = -math.inf
+        self._last_replan_s = -math.inf
+        self._dwell_since: float | None = None
+        self._monitor = ProgressMonitor()
+        self._status = ExplorerStatus()
+        self._decisions = 0
+        self._planning_wall_s = 0.0
+        self._sweeps: list[int] = []
+        self._grid_cells = 0
+        self._given_up = 0
+        self._frame_params: tuple[float, float, float, float] | None = None
+
+    def decide(self, grid: Any, obs: Any) -> Command:
+        """Next command: replan when due, then the gradient + heading + avoidance resultant."""
+        if self._robot is None:
+            self.reset(grid.robot)
+        if self._status.state != "running":
+            return Command(0.0, 0.0)
+        t = obs.t_s
+        pose = obs.pose
+        if self._frame_params is None:
+            self._setup(grid)
+        ox, oy, res, rows = self._frame_params
+        u = (pose.x_m - ox) / res
+        v = rows - (pose.y_m - oy) / res
+        geom = self._geometry
+        self._hit_count += _mark_echoes(
+            self._hits,
+            obs.ranges_m,
+            geom.cos_a,
+            geom.sin_a,
+            pose.theta_rad,
+            u,
+            v,
+            self._robot_cells,
+            res,
+            geom.range_m,
+        )
+        if t >= self._next_replan_s:
+            self._replan(grid, t, u, v)
+            if self._status.state != "running":
+                return Command(0.0, 0.0)
+        du, dv, _, state = _descend(
+            self._field.cost, u, v, self.lookahead_cells, self._search_cells
+        )
+        if state == 2 and t - self._last_replan_s >= 0.25:
+            # Arrived: the sonars have looked at the goal's frontier; replan on what they
+            # saw (and give the goal up if it is still there after the dwell).
+            self._replan(grid, t, u, v)
+            if self._status.state != "running":
+                return Command(0.0, 0.0)
+            du, dv, _, state = _descend(
+                self._field.cost, u, v, self.lookahead_cells, self._search_cells
+            )
+        theta = pose.theta_rad
+        ct = math.cos(theta)
+        st = math.sin(theta)
+        dx = self.heading_weight * ct
+        dy = self.heading_weight * st
+        if state == 1:
+            norm = math.hypot(du, dv)
+            if norm > 0:
+                # image (du, dv) -> world (dx, dy) = (du, -dv)
+                dx += self.gradient_weight * du / norm
+                dy -= self.gradient_weight * dv / norm
+        ax, ay, front = avoidance_vector(
+            obs.ranges_m, self._geometry, influence_m=self.avoid_influence_m
+        )
+        dx += self.avoid_weight * (ax * ct - ay * st)
+        dy += self.avoid_weight * (ax * st + ay * ct)
+        desired = math.atan2(dy, dx) if (dx != 0.0 or dy != 0.0) else theta
+        return heading_command(theta, desired, self._robot, self.drive, front_m=front)
+
+    @property
+    def status(self) -> ExplorerStatus:
+        """Running, complete or stuck, with the reason in words."""
+        return self._status
+
+    @property
+    def stats(self) -> ExplorerStats:
+        """Cost-matrix computations, their wall time, and cells of the last cost matrix."""
+        sweeps = self._sweeps
+        return ExplorerStats(
+            decisions=self._decisions,
+            planning_wall_s=self._planning_wall_s,
+            entities={"grid_cells": self._grid_cells, "graph_nodes": 0, "graph_edges": 0},
+            extra={
+                "sweeps": int(sweeps[-1]) if sweeps else 0,
+                "sweeps_mean": float(np.mean(sweeps)) if sweeps else 0.0,
+                "sweeps_max": int(max(sweeps)) if sweeps else 0,
+                "frontier_cells_given_up": self._given_up,
+            },
+        )
+
+    def snapshot(self) -> dict[str, Any]:
+        """The cost matrix in use (cells; ``inf`` outside it) and its masks."""
+        if self._field is None:
+            return {}
+        f = self._field
+        return {
+            "cost": f.cost,
+            "passable": f.passable,
+            "goal": f.goal,
+            "frontier": f.frontier,
+            "hits": self._hits.copy(),
+            "resolution_m": self._frame_params[2] if self._frame_params else None,
+        }
+
+    # -- internals ------------------------------------------------------------------------
+    def _setup(self, grid: Any) -> None:
+        frame = grid.frame
+        res = frame.resolution_m
+        self._frame_params = (frame.origin_xy_m[0], frame.origin_xy_m[1], res, frame.rows)
+        self._body_cells = (self._robot.body_radius_m + self.clearance_m) / res
+        self._goal_cells = self._body_cells + self.goal_reach_m / res
+        self._search_cells = math.ceil(self._body_cells) + 1
+        self._ignored = np.zeros(frame.shape, dtype=bool)
+        self._hits = np.zeros(frame.shape, dtype=bool)
+        self._hit_count = 0
+        self._robot_cells = self._robot.body_radius_m / res
+        self._giveup_dr, self._giveup_dc = disc_offsets(self._goal_cells + 1.0)
+
+    def _replan(self, grid: Any, t: float, u: float, v: float) -> None:
+        wall0 = time.perf_counter()
+        # Echo cells are walls even where oblique max-range readings (specular reflection
+        # under the incidence rule) have cleared them in the grid: plan around them.
+        unknown = grid.unknown_mask()
+        free = grid.free_mask() & ~self._hits
+        occupied = ~(free | unknown)
+        field = self._compute(free, unknown, occupied)
+        _, _, here, state = _descend(field.cost, u, v, 1, self._search_cells)
+        if state == 2:
+            if self._dwell_since is None:
+                self._dwell_since = t
+            elif t - self._dwell_since >= self.goal_dwell_s:
+                self._give_up_near(field, u, v)
+                field = self._compute(free, unknown, occupied)
+                _, _, here, state = _descend(field.cost, u, v, 1, self._search_cells)
+                self._dwell_since = None
+        else:
+            self._dwell_since = None
+        self._field = field
+        self._planning_wall_s += time.perf_counter() - wall0
+        self._last_replan_s = t
+        self._next_replan_s = t + self.replan_interval_s
+        self._grid_cells = int(np.count_nonzero(field.passable))
+        known = grid.known_count() + self._hit_count
+        self._monitor = observe_progress(self._monitor, t, known, here)
+        # Complete when the robot's component of configuration space holds no goal, or, if
+        # the robot is not near configuration space at all, when no goal exists anywhere.
+        no_goal_here = state != 0 and not math.isfinite(here)
+        if no_goal_here or (state == 0 and not field.goal.any()):
+            self._status = ExplorerStatus("complete", self._complete_reason(field))
+        elif t - self._monitor.last_progress_s >= self.stuck_timeout_s:
+            self._status = ExplorerStatus(
+                "stuck",
+                f"no progress for {self.stuck_timeout_s:g} s: the known map did not grow "
+                "and the robot got no nearer its goal",
+            )
+
+    def _compute(self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray) -> CostField:
+        field = cost_to_unexplored(
+            free,
+            unknown,
+            body_radius_cells=self._body_cells,
+            goal_radius_cells=self._goal_cells,
+            occupied=occupied,
+            ignored=self._ignored,
+        )
+        self._decisions += 1
+        self._sweeps.append(field.sweeps)
+        return field
+
+    def _give_up_near(self, field: CostField, u: float, v: float) -> None:
+        rows, cols = field.frontier.shape
+        r = np.floor(v).astype(int) + self._giveup_dr
+        c = np.floor(u).astype(int) + self._giveup_dc
+        keep = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+        r, c = r[keep], c[keep]
+        hit = field.frontier[r, c]
+        self._given_up += int(np.count_nonzero(hit & ~self._ignored[r, c]))
+        self._ignored[r[hit], c[hit]] = True
+
+    def _complete_reason(self, field: CostField) -> str:
+        frontier = int(np.count_nonzero(field.frontier))
+        given_up = self._given_up
+        if frontier == 0 and given_up == 0:
+            return (
+                "no reachable unexplored cell remains: no unknown cell borders the known free space"
+            )
+        parts = []
+        if frontier:
+            parts.append(
+                f"{frontier} unknown cells border known free space but no place the body "
+                "fits can see them (unreachable)"
+            )
+        if given_up:
+            parts.append(f"{given_up} were given up after the robot reached them unresolved")
+        return "no reachable unexplored cell remains; " + "; ".join(parts)
