@@ -32,19 +32,22 @@ import math
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
-from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.robot import RobotSpec, load_robot
-from toponav.sonar import DEFAULT_NORMAL_SIGMA_CELLS, SonarRing, ring_kernel, surface_normals
+from toponav.sonar import (
+    DEFAULT_NORMAL_SIGMA_CELLS,
+    SonarRing,
+    clearance_field,
+    ring_kernel,
+    surface_normals,
+)
 from toponav.types import Command, Observation, Pose
 from toponav.world.core import World
 from toponav.world.reachability import sample_start_pose, validate_start
 
 __all__ = ["Simulator", "clearance_field"]
 
-_HALF_DIAGONAL = math.sqrt(0.5)
 _SUBSTEP_CELLS = 0.25
 _CONTACT_MARGIN_CELLS = 1e-9
 _BISECTIONS = 30
@@ -53,25 +56,6 @@ _NOISE_BLOCK = 512
 # Layout of the parameter vector handed to the step kernel.
 _P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
 _P_RANGE, _P_COSINC = 9, 10
-
-
-def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Lower bound (cells) of the distance from each cell centre to any occupied square.
-
-    Euclidean distance transform of the free cells (outside the raster counts as occupied)
-    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
-
-    Parameters
-    ----------
-    occupied : ndarray of bool, shape (rows, cols)
-
-    Returns
-    -------
-    ndarray of float64, shape (rows, cols)
-    """
-    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
-    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
-    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
 
 
 @njit(cache=True)
@@ -160,13 +144,15 @@ def _step_kernel(  # noqa: PLR0917
         fraction = lo
         if fraction > 0.0:
             x, y = _arc_point(x, y, theta, v, omega, fraction * dt)
-    theta = (theta + omega * dt + math.pi) % (2.0 * math.pi) - math.pi
+    theta += omega * dt
+    if theta >= math.pi or theta < -math.pi:
+        theta = (theta + math.pi) % (2.0 * math.pi) - math.pi
     state[0] = x
     state[1] = y
     state[2] = theta
     state[3] += abs(v) * dt * fraction
     ring_kernel(
-        occ, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        occ, clear, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
         res, noise[noise_row], out,
     )
@@ -321,24 +307,21 @@ class Simulator:
         elif not isinstance(start, Pose):
             raise InvalidParameterError(f"start must be a Pose, got {type(start).__name__}")
         validate_start(self._world, start, self._robot.body_radius_m)
-        theta = (float(start.theta_rad) + math.pi) % (2.0 * math.pi) - math.pi
+        theta = float(start.theta_rad)
+        if theta >= math.pi or theta < -math.pi:
+            theta = (theta + math.pi) % (2.0 * math.pi) - math.pi
         self._state[:] = (float(start.x_m), float(start.y_m), theta, 0.0)
         self._steps = 0
         self.collisions = 0
-        self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         ranges = np.empty(self._ring.count)
-        p = self._params
-        res = p[_P_RES]
-        ring_kernel(
-            self._occ, self._normals, self._geometry, (self._pose.x_m - p[_P_OX]) / res,
-            p[_P_ROWS] - (self._pose.y_m - p[_P_OY]) / res, math.cos(theta), math.sin(theta),
-            p[_P_RADIUS], p[_P_RANGE], p[_P_COSINC], res, self._next_noise(), ranges,
+        row = self._noise_row_index()  # may redraw self._noise: take the row first
+        # A zero command scans at the start without moving (same kernel as every step).
+        _step_kernel(
+            self._occ, self._clear, self._normals, self._geometry, self._params, self._state,
+            0.0, 0.0, self._noise, row, ranges,
         )
+        self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
-
-    def _next_noise(self) -> NDArray[np.float64]:
-        row = self._noise_row_index()
-        return self._noise[row]
 
     def _noise_row_index(self) -> int:
         if self._noise_row >= _NOISE_BLOCK:
