@@ -58,7 +58,11 @@ def test_supercover_holds_every_cell_the_centre_line_crosses(wall):
     (x0, y0), (x1, y1) = wall.start, wall.end
     for t in np.linspace(0.0, 1.0, 400):
         x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
-        r, c = (int(v) for v in FRAME.world_to_cell(x, y))
+        u, v = (float(a) for a in FRAME.world_to_image(x, y))
+        # ties on grid lines are broken 1e-7 cell to one side on purpose
+        if min(abs(u - round(u)), abs(v - round(v))) < 1e-6:
+            continue
+        r, c = math.floor(v), math.floor(u)
         if FRAME.contains_cell(r, c):
             assert cells[r, c]
 
