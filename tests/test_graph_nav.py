@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from toponav.explore import graph_nav as gn
 from toponav.frame import GridFrame
@@ -58,7 +59,9 @@ def test_unreachable_goals_give_no_path():
 
 def test_plan_does_not_modify_the_graph():
     g = _graph({0: (0.5, 0.5), 1: (1.0, 0.5)}, [(0, 1)])
-    gn.plan_path(g, [(0, 0.1)], (0.4, 0.5), {1: 3}, extra_goals={("target", 0): ((1.0, 1.0), 3, [(1, 0.5)])})
+    gn.plan_path(
+        g, [(0, 0.1)], (0.4, 0.5), {1: 3}, extra_goals={("target", 0): ((1.0, 1.0), 3, [(1, 0.5)])}
+    )
     assert set(g.nodes) == {0, 1}
     assert g.number_of_edges() == 1
 
@@ -104,7 +107,10 @@ def test_join_skips_a_nearer_node_behind_a_wall():
     assert [n for n, _ in links] == ["far"]
     links = gn.join_candidates((1.05, 1.75), ids, xy, blocked, FRAME, max_candidates=3)
     assert "gap" in [n for n, _ in links]
-    assert gn.join_candidates((1.05, 1.05), [], np.zeros((0, 2)), blocked, FRAME, max_candidates=3) == []
+    assert (
+        gn.join_candidates((1.05, 1.05), [], np.zeros((0, 2)), blocked, FRAME, max_candidates=3)
+        == []
+    )
 
 
 def test_count_in_discs_matches_brute_force():
@@ -127,15 +133,15 @@ def test_frontier_is_unknown_next_to_free_only():
     unknown[:, 3] = False  # a known wall column; the unknown behind it is no frontier
     frontier = gn.frontier_mask(free, unknown)
     assert not frontier[:, 4:].any()
-    assert frontier[0, 1] and frontier[6, 2] and frontier[3, 0]
+    assert frontier[0, 1]
+    assert frontier[6, 2]
+    assert frontier[3, 0]
     ignored = np.zeros_like(free)
     ignored[0, :] = True
     assert not gn.frontier_mask(free, unknown, ignored)[0].any()
 
 
 def test_dilate8_matches_scipy():
-    from scipy import ndimage
-
     rng = np.random.default_rng(5)
     m = rng.random((13, 17)) < 0.1
     assert np.array_equal(gn.dilate8(m), ndimage.binary_dilation(m, np.ones((3, 3), bool)))
@@ -156,7 +162,9 @@ def test_fallback_targets_only_for_observable_uncovered_pieces():
     assert size == 3
     assert c == 9
     covered[5:8, 12] = True
-    assert gn.fallback_targets(frontier, config, covered, FRAME, sense_radius_m=0.4, min_cells=2) == []
+    assert (
+        gn.fallback_targets(frontier, config, covered, FRAME, sense_radius_m=0.4, min_cells=2) == []
+    )
 
 
 def test_simple_graph_keeps_the_shorter_parallel_chain_and_drops_loops():

@@ -107,12 +107,27 @@ def dilate8(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
 
 
 def frontier_mask(
-    free: NDArray[np.bool_], unknown: NDArray[np.bool_], ignored: NDArray[np.bool_] | None = None
+    free: NDArray[np.bool_],
+    unknown: NDArray[np.bool_],
+    ignored: NDArray[np.bool_] | None = None,
+    *,
+    min_piece_cells: int = 1,
 ) -> NDArray[np.bool_]:
-    """Unknown cells 8-adjacent to known free cells, minus ``ignored`` ones (given up on)."""
+    """Unknown cells 8-adjacent to known free cells, minus ``ignored`` ones (given up on).
+
+    With ``min_piece_cells > 1``, 8-connected pieces of fewer cells are dropped: the specks a
+    sonar leaves unresolved on a wall surface are worth no trip, while the edge of unexplored
+    space is a long line of cells.
+    """
     mask = unknown & dilate8(free)
     if ignored is not None:
         mask &= ~ignored
+    if min_piece_cells > 1 and mask.any():
+        labels, count = ndimage.label(mask, structure=_EIGHT)
+        sizes = np.bincount(labels.ravel(), minlength=count + 1)
+        keep = sizes >= min_piece_cells
+        keep[0] = False
+        mask = keep[labels]
     return mask
 
 

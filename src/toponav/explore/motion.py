@@ -209,8 +209,10 @@ def normal_move(
             return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
     if travel < params.avoid_distance_m:
         # Turn towards the side whose sonars report more room (left = positive angles).
-        left = float(np.sum(np.minimum(ranges_m, geometry.range_m) * (geometry.sin_a > 0)))
-        right = float(np.sum(np.minimum(ranges_m, geometry.range_m) * (geometry.sin_a < 0)))
+        # (The sonar straight behind has sin = 1e-16: neither side.)
+        room = np.minimum(ranges_m, geometry.range_m)
+        left = float(np.sum(room[geometry.sin_a > 1e-9]))
+        right = float(np.sum(room[geometry.sin_a < -1e-9]))
         turn_sign = 1 if left >= right else -1
         return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
     # The shared avoidance term: a push away from near echoes, added to the heading.

@@ -19,9 +19,11 @@ Termination: ``complete`` when no goal node (nor fallback goal) is reachable fro
 Recovery: when the sonars see an obstacle on the segment ahead, or a periodic check finds the
 next segment no longer clear in the current grid (the world changed under the plan, e.g. a door
 closed), the robot stops and replans on a fresh graph; it never pushes on into the wall.
-Oscillation guards: the frontier cells still unknown around a goal the robot reached count a
-visit, and after ``max_goal_visits`` visits they are given up (no sonar sees them from any
-place the robot reaches); repeated blocked replans in a short time fall back to normal move.
+Oscillation guards: a frontier cell that stays unknown while the robot spends
+``give_up_exposure_s`` in total within ``give_up_radius_fraction`` of the sensing radius of it
+is given up (the sonars cannot classify it: a speck at a wall, a cell in a sonar shadow), so
+the robot does not return to it for ever; repeated blocked replans in a short time fall back to
+normal move.
 """
 
 from __future__ import annotations
@@ -73,20 +75,26 @@ class TopologicalParams:
     min_goal_cells : int
         Fewest frontier cells in that disc for a goal node (and in a frontier piece for a
         fallback goal).
+    min_frontier_piece_cells : int
+        Frontier pieces (8-connected) smaller than this are ignored: unresolved specks on
+        wall surfaces, not unexplored space.
     unknown_bonus_m : float
         Tie-break: a goal with fewer unexplored cells counts up to this much longer.
     join_candidates : int
         How many nearest nodes are tried when joining the robot (or a fallback goal) to the
         graph by a straight clear line.
-    max_goal_visits : int
-        Frontier cells still unknown around the robot when it reaches a goal count a visit;
-        after this many they are given up.
+    give_up_exposure_s : float
+        A frontier cell still unknown after this much time (simulated seconds, summed over
+        visits) close to the robot is given up.
+    give_up_radius_fraction : float
+        "Close": within this fraction of (sonar range + body radius) of the robot centre.
     recheck_period_s : float
         How often the rest of the current segment is checked against the current grid.
     replan_burst : int
         This many blocked replans within ``growth_window_s`` fall back to normal move.
     stuck_timeout_s : float
-        ``stuck`` when the explored area has not grown for this long (simulated seconds).
+        ``stuck`` when for this long (simulated seconds) the explored area has not grown and
+        no frontier cell was given up.
     follow : FollowParams
         Node-to-node following (arrival tolerance, turning, blocking distance).
     normal : NormalMoveParams
@@ -102,23 +110,31 @@ class TopologicalParams:
     clearance_margin_m: float = 0.008
     goal_radius_m: float | None = None
     goal_radius_fraction: float = 0.85
-    min_goal_cells: int = 3
+    min_goal_cells: int = 5
+    min_frontier_piece_cells: int = 5
     unknown_bonus_m: float = 0.05
     join_candidates: int = 6
-    max_goal_visits: int = 2
+    give_up_exposure_s: float = 1.0
+    give_up_radius_fraction: float = 0.85
     recheck_period_s: float = 0.5
     replan_burst: int = 4
-    stuck_timeout_s: float = 120.0
+    stuck_timeout_s: float = 180.0
     follow: FollowParams = field(default_factory=FollowParams)
     normal: NormalMoveParams = field(default_factory=NormalMoveParams)
     graph_options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("growth_window_s", "growth_sample_s", "recheck_period_s", "stuck_timeout_s"):
+        for name in (
+            "growth_window_s",
+            "growth_sample_s",
+            "recheck_period_s",
+            "stuck_timeout_s",
+            "give_up_exposure_s",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidParameterError(f"{name} must be > 0 seconds, got {value!r}")
-        for name in ("growth_min_fraction", "goal_radius_fraction"):
+        for name in ("growth_min_fraction", "goal_radius_fraction", "give_up_radius_fraction"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 < value <= 1):
                 raise InvalidParameterError(f"{name} must be in (0, 1], got {value!r}")
@@ -126,7 +142,12 @@ class TopologicalParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise InvalidParameterError(f"{name} must be >= 0 metres, got {value!r}")
-        for name in ("min_goal_cells", "join_candidates", "max_goal_visits", "replan_burst"):
+        for name in (
+            "min_goal_cells",
+            "min_frontier_piece_cells",
+            "join_candidates",
+            "replan_burst",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise InvalidParameterError(f"{name} must be an int >= 1, got {value!r}")
@@ -152,6 +173,7 @@ class _Plan:
     path: gn.PlannedPath
     index: int = 0
     next_check_s: float = 0.0
+    goal_cells: int = 0  # frontier cells near the goal when it was chosen
 
 
 class TopologicalExplorer:
@@ -209,11 +231,12 @@ class TopologicalExplorer:
             self._setup(grid)
         t = obs.t_s
         if t >= self._next_sample_s:
-            self._sample_growth(grid, t)
+            self._sample_growth(grid, obs)
             if t - self._last_growth_s > self.params.stuck_timeout_s:
                 self._finish(
                     "stuck",
-                    f"the explored area has not grown for {self.params.stuck_timeout_s:.0f} s",
+                    f"the explored area has not grown for {self.params.stuck_timeout_s:.0f} s "
+                    "(and no unobservable frontier was given up)",
                 )
                 return Command(0.0, 0.0)
         if self._mode == "follow":
@@ -258,6 +281,7 @@ class TopologicalExplorer:
             "graph": self._graph,
             "path": [] if plan is None else [list(p) for p in plan.path.waypoints_xy_m],
             "goal": None if plan is None else list(plan.path.goal_xy_m),
+            "given_up": None if self._frame is None else self._ignored.copy(),
         }
 
     # -- alternation ---------------------------------------------------------------------------
@@ -276,11 +300,16 @@ class TopologicalExplorer:
         self._config_radius_cells = (robot.body_radius_m + p.clearance_margin_m) / res
         self._body_radius_cells = robot.body_radius_m / res
         self._footprint = body_footprint(self._body_radius_cells)
-        self._visits = np.zeros(grid.shape, dtype=np.int16)
+        self._exposure_s = np.zeros(grid.shape, dtype=np.float32)
+        self._near_dr, self._near_dc = gn.disc_offsets(p.give_up_radius_fraction * sense_m / res)
         self._ignored = np.zeros(grid.shape, dtype=bool)
+        self._n_given_up = 0
         self._goal_dr, self._goal_dc = gn.disc_offsets(self._goal_radius_m / res)
 
-    def _sample_growth(self, grid: OccupancyGrid, t: float) -> None:
+    def _sample_growth(self, grid: OccupancyGrid, obs: Observation) -> None:
+        t = obs.t_s
+        if self._samples:
+            self._expose(grid, obs.pose.x_m, obs.pose.y_m, t - self._samples[-1][0])
         known = grid.known_count()
         self._samples.append((t, known))
         self._next_sample_s = t + self.params.growth_sample_s
@@ -288,10 +317,14 @@ class TopologicalExplorer:
         horizon = t - self.params.growth_window_s - 2 * self.params.growth_sample_s
         while len(self._samples) > 2 and self._samples[1][0] < horizon:
             self._samples.pop(0)
-        # "Growth" for the stuck test: a tenth of the normal-move threshold beyond the best.
-        if self._best_known < 0 or known >= self._best_known + max(1, self._growth_min // 10):
+        # Progress for the stuck test: ``min_goal_cells`` more known cells than ever before
+        # (the last goals of an almost explored arena add only a few cells each), or more
+        # frontier cells given up (the explorer is working through its goals; both counts
+        # only grow and are bounded, so this cannot postpone "stuck" for ever).
+        progress = known + self._n_given_up
+        if self._best_known < 0 or progress >= self._best_known + self.params.min_goal_cells:
             self._last_growth_s = t
-            self._best_known = known
+            self._best_known = progress
 
     def _stalled(self, t: float) -> bool:
         """Normal move has run a whole window and the explored area grew too little."""
@@ -333,7 +366,6 @@ class TopologicalExplorer:
         plan.index = index
         if event == "arrived":
             self._events["arrived"] += 1
-            self._count_visit(grid, obs)
             self._to_normal(t)
             return None
         if event == "driving" and t >= plan.next_check_s:
@@ -381,11 +413,17 @@ class TopologicalExplorer:
         return command if event == "driving" else Command(0.0, 0.0)
 
     def _goal_explored(self, grid: OccupancyGrid, plan: _Plan) -> bool:
-        """True when the goal has no frontier left near it (seen on the way there)."""
-        frontier = self._frontier(grid)
-        xy = np.array([plan.path.goal_xy_m])
-        count = gn.count_in_discs(frontier, grid.frame, xy, self._goal_radius_m)[0]
-        return count < self.params.min_goal_cells
+        """True when the goal has (almost) no frontier left near it, seen on the way there.
+
+        "Almost": fewer than ``min_goal_cells``, or none for a fallback goal that had fewer
+        to begin with (its frontier piece may lie mostly outside the disc).
+        """
+        count = self._frontier_near(grid, plan.path.goal_xy_m)
+        return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+
+    def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
+        xy = np.array([xy_m], dtype=float)
+        return int(gn.count_in_discs(self._frontier(grid), grid.frame, xy, self._goal_radius_m)[0])
 
     def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: _Plan) -> bool:
         """Whether the body can still drive from here to the next waypoint in the current grid.
@@ -415,20 +453,37 @@ class TopologicalExplorer:
         us, vs = u0 + (u1 - u0) * skip, v0 + (v1 - v0) * skip
         return segment_is_clear(blocked, us - c0, vs - r0, u1 - c0, v1 - r0)
 
-    def _count_visit(self, grid: OccupancyGrid, obs: Observation) -> None:
-        """Frontier cells still unknown around the robot at a goal count one visit."""
+    def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
+        """Add ``dt_s`` of exposure to the frontier cells near the robot; give up stale ones.
+
+        Works on a window around the robot only (a few hundred cells per sample).
+        """
         frame = grid.frame
-        r, c = (int(a) for a in frame.world_to_cell(obs.pose.x_m, obs.pose.y_m))
-        rr, cc = r + self._goal_dr, c + self._goal_dc
-        ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
+        r, c = (int(a) for a in frame.world_to_cell(x_m, y_m))
+        k = int(np.max(np.abs(self._near_dr))) + 1 if self._near_dr.size else 1
+        r0, r1 = max(r - k, 0), min(r + k + 1, frame.rows)
+        c0, c1 = max(c - k, 0), min(c + k + 1, frame.cols)
+        lo = grid.log_odds[r0:r1, c0:c1]
+        free = lo < grid.model.free_threshold
+        unknown = ~free & (lo <= grid.model.occupied_threshold)
+        frontier = gn.frontier_mask(free, unknown)
+        rr, cc = r + self._near_dr, c + self._near_dc
+        ok = (rr >= r0) & (rr < r1) & (cc >= c0) & (cc < c1)
         rr, cc = rr[ok], cc[ok]
-        frontier = self._frontier(grid)
-        hit = frontier[rr, cc]
-        self._visits[rr[hit], cc[hit]] += 1
-        self._ignored |= self._visits >= self.params.max_goal_visits
+        hit = frontier[rr - r0, cc - c0]
+        rr, cc = rr[hit], cc[hit]
+        self._exposure_s[rr, cc] += dt_s
+        stale = self._exposure_s[rr, cc] >= self.params.give_up_exposure_s
+        self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
+        self._ignored[rr, cc] |= stale
 
     def _frontier(self, grid: OccupancyGrid):
-        return gn.frontier_mask(grid.free_mask(), grid.unknown_mask(), self._ignored)
+        return gn.frontier_mask(
+            grid.free_mask(),
+            grid.unknown_mask(),
+            self._ignored,
+            min_piece_cells=self.params.min_frontier_piece_cells,
+        )
 
     # -- planning --------------------------------------------------------------------------------
     def _replan(self, grid: OccupancyGrid, obs: Observation) -> bool:
@@ -451,14 +506,21 @@ class TopologicalExplorer:
             "graph_nodes": n_nodes,
             "graph_edges": n_edges,
         }
-        frontier = gn.frontier_mask(free, unknown, self._ignored)
+        frontier = gn.frontier_mask(
+            free, unknown, self._ignored, min_piece_cells=self.params.min_frontier_piece_cells
+        )
         path = self._choose_path(
             graph, frontier=frontier, free=free, config=config, grid=grid, obs=obs
         )
         self._planning_wall_s += time.perf_counter() - wall0
         if path is not None:
             self._mode = "follow"
-            self._plan = _Plan(path, 0, t + self.params.recheck_period_s)
+            goal_cells = int(
+                gn.count_in_discs(
+                    frontier, grid.frame, np.array([path.goal_xy_m]), self._goal_radius_m
+                )[0]
+            )
+            self._plan = _Plan(path, 0, t + self.params.recheck_period_s, goal_cells)
             return True
         if self._no_join:
             # The robot sees no node in a straight line: move on and try again later.
@@ -471,7 +533,7 @@ class TopologicalExplorer:
             "complete",
             f"no reachable goal remains: {n_unknown} cells are still unknown "
             f"({n_frontier} of them next to explored free space, "
-            f"{int(np.count_nonzero(self._ignored))} given up after repeated visits), "
+            f"{int(np.count_nonzero(self._ignored))} given up as unobservable), "
             "none reachable or observable from the graph",
         )
         return False
