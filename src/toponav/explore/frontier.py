@@ -45,6 +45,8 @@ from toponav.explore.costfield import configuration_space, sweep_cost_field
 from toponav.explore.frontiers import cluster_frontiers, descend_path, frontier_mask, rank_frontiers
 from toponav.types import Command
 
+# Simulated seconds before planning again when the robot has no configuration-space cell.
+_RETRY_S = 0.5
 if TYPE_CHECKING:
     from toponav.mapping import OccupancyGrid
     from toponav.robot import RobotSpec
@@ -66,6 +68,9 @@ class FrontierParams:
         explore_lite's weights (its defaults): metres of path against metres of frontier.
     min_frontier_cells : int
         Smaller frontier clusters are ignored (explore_lite's ``min_frontier_size``).
+    ignore_wall_skin : bool
+        Unknown cells touching a known-occupied cell make no frontier
+        (see :func:`toponav.explore.frontiers.frontier_mask`).
     replan_period_s : float
         Simulated seconds between plans while following a path.
     lookahead_m : float
@@ -86,11 +91,12 @@ class FrontierParams:
         Weight of the avoidance vector against the unit vector toward the path.
     """
 
-    clearance_m: float = 0.004
+    clearance_m: float = 0.008
     reach_m: float | None = None
     potential_scale: float = 3.0
     gain_scale: float = 1.0
     min_frontier_cells: int = 2
+    ignore_wall_skin: bool = True
     replan_period_s: float = 2.0
     lookahead_m: float = 0.03
     goal_tolerance_m: float = 0.01
@@ -98,8 +104,8 @@ class FrontierParams:
     goal_timeout_s: float = 20.0
     progress_timeout_s: float = 90.0
     blacklist_radius_m: float = 0.02
-    avoid_influence_m: float = 0.02
-    avoid_gain: float = 0.6
+    avoid_influence_m: float = 0.025
+    avoid_gain: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -184,9 +190,11 @@ class FrontierExplorer:
         p, t = self.params, obs.t_s
         pose = obs.pose
         remaining = self._remaining_m(pose.x_m, pose.y_m)
-        if remaining < p.goal_tolerance_m and self._arrived_s is None:
-            self._arrived_s = t
-            self._next_plan_s = t  # replan now: the frontier may already be gone
+        if self._goal_rc is not None and self._arrived_s is None:
+            gx, gy = self._path_xy[-1]
+            if math.hypot(gx - pose.x_m, gy - pose.y_m) < p.goal_tolerance_m:
+                self._arrived_s = t
+                self._next_plan_s = t  # replan now: the frontier may already be gone
         if self._path_xy is None or t >= self._next_plan_s:
             self._plan(grid, obs)
             if self._status.done:
@@ -202,7 +210,11 @@ class FrontierExplorer:
             return Command(0.0, 0.0)
         if remaining < self._goal_best_m - 0.5 * grid.frame.resolution_m:
             self._goal_best_m, self._goal_progress_s = remaining, t
-        elif t - self._goal_progress_s > p.goal_timeout_s and self._goal_rc is not None:
+        elif (
+            t - self._goal_progress_s > p.goal_timeout_s
+            and self._goal_rc is not None
+            and self._arrived_s is None
+        ):
             self._ban_goal(grid)  # no progress toward it: give it up and replan now
             self._next_plan_s = t
         return self._steer(obs)
@@ -219,41 +231,54 @@ class FrontierExplorer:
         source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
         if self._blacklist is None:
             self._blacklist = np.zeros(frame.shape, dtype=bool)
-        labels, n = cluster_frontiers(frontier_mask(free, unknown), min_cells=p.min_frontier_cells)
+        occupied = grid.occupied_mask() if p.ignore_wall_skin else None
+        labels, n = cluster_frontiers(
+            frontier_mask(free, unknown, occupied=occupied), min_cells=p.min_frontier_cells
+        )
         ranked = []
         dist = np.full(frame.shape, np.inf)
         if source is not None:
             seed = np.zeros(frame.shape, dtype=bool)
             seed[source] = True
             dist, _ = sweep_cost_field(passable, seed)
-            reach_m = p.reach_m if p.reach_m is not None else (
-                robot.body_radius_m + 0.5 * robot.sonar.range_m
-            )
             ranked = rank_frontiers(
-                labels, n, dist, res, reach_cells=reach_m / res,
+                labels, n, dist, res, reach_cells=self._reach_m() / res,
                 potential_scale=p.potential_scale, gain_scale=p.gain_scale,
                 blacklist=self._blacklist,
             )  # fmt: skip
-        # At the goal for dwell_s and its frontier is still the best: the sonars cannot clear
-        # it from here (a cell behind a corner, a noisy speck); give it up.
-        dwelling = self._arrived_s is not None
-        while ranked and ranked[0].distance_m < p.goal_tolerance_m and dwelling:
+        # Standing at the goal and the best frontier still wants the robot here: the sonars
+        # get dwell_s to clear it; after that it cannot be cleared from here (cells behind a
+        # corner, a gap in a wall's echo band): give up the cells this goal serves.
+        here_m = p.goal_tolerance_m + 1.5 * res
+        while self._arrived_s is not None and ranked and ranked[0].distance_m <= here_m:
             if obs.t_s - self._arrived_s < p.dwell_s:
-                break
-            self._ban(labels == ranked[0].label, res)
-            ranked = [f for f in ranked[1:] if not (self._blacklist & (labels == f.label)).any()]
+                self._next_plan_s = self._arrived_s + p.dwell_s
+                self._decisions += 1
+                self._planning_s += time.perf_counter() - start
+                return
+            self._ban_near(labels > 0, ranked[0].goal_rc, res)
+            ranked = rank_frontiers(
+                labels, n, dist, res, reach_cells=self._reach_m() / res,
+                potential_scale=p.potential_scale, gain_scale=p.gain_scale,
+                blacklist=self._blacklist,
+            )  # fmt: skip
+        self._arrived_s = None
         self._decisions += 1
         self._cells = int(np.count_nonzero(passable))
         self._next_plan_s = obs.t_s + p.replan_period_s
+        if source is None:
+            # Too close to a wall, or the sonar cones have not yet cleared the gaps around
+            # the body: turn on the spot (see _steer) and look again shortly.
+            self._path_xy, self._goal_rc = None, None
+            self._next_plan_s = obs.t_s + _RETRY_S
+            self._last = {"cost": dist, "frontier": labels > 0, "path": np.zeros((0, 2))}
+            self._planning_s += time.perf_counter() - start
+            return
         if not ranked:
             self._planning_s += time.perf_counter() - start
-            why = "the robot has no configuration-space cell" if source is None else "none"
             self._status = ExplorerStatus(
                 "complete",
-                f"no reachable frontier remains ({n} frontier clusters, "
-                f"{self._n_blacklisted} blacklisted, unreachable start: {why})"
-                if source is None
-                else f"no reachable frontier remains ({n} frontier clusters seen, "
+                f"no reachable frontier remains ({n} frontier clusters seen, "
                 f"{self._n_blacklisted} blacklisted as unreachable)",
             )
             self._last = {"cost": dist, "frontier": labels > 0, "path": np.zeros((0, 2))}
@@ -267,18 +292,21 @@ class FrontierExplorer:
             self._goal_rc = best.goal_rc
             self._goal_best_m = math.inf
             self._goal_progress_s = obs.t_s
-            self._arrived_s = None if best.distance_m >= p.goal_tolerance_m else self._arrived_s
         self._path_xy, self._path_i = path, 0
+        steps = np.hypot(*np.diff(path, axis=0).T) if len(path) > 1 else np.zeros(0)
+        self._path_left = np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])
         self._last = {"cost": dist, "frontier": labels > 0, "path": path, "goal_rc": best.goal_rc}
         self._planning_s += time.perf_counter() - start
 
     def _source_cell(self, passable, frame, x_m: float, y_m: float) -> tuple[int, int] | None:
-        """The robot's cell, or the nearest passable cell within a body radius of it."""
+        """The robot's cell, or the nearest passable cell close to it (``None`` if none)."""
         r, c = (int(v) for v in frame.world_to_cell(x_m, y_m))
         r, c = min(max(r, 0), frame.rows - 1), min(max(c, 0), frame.cols - 1)
         if passable[r, c]:
             return r, c
-        k = max(1, math.ceil(self._robot.body_radius_m / frame.resolution_m))
+        # Search a body radius plus clearance around the robot (plus two cells of slack).
+        reach_m = self._robot.body_radius_m + self.params.clearance_m
+        k = math.ceil(reach_m / frame.resolution_m) + 2
         r0, c0 = max(r - k, 0), max(c - k, 0)
         window = passable[r0 : r + k + 1, c0 : c + k + 1]
         rows, cols = np.nonzero(window)
@@ -292,31 +320,43 @@ class FrontierExplorer:
         self._blacklist |= ndimage.binary_dilation(cells, iterations=grow)
         self._n_blacklisted += 1
 
-    def _ban_goal(self, grid: OccupancyGrid) -> None:
-        """Blacklist the frontier cells the current goal serves (those within reach)."""
-        frontier = self._last.get("frontier")
-        if frontier is None or self._goal_rc is None:
-            return
-        res = grid.frame.resolution_m
-        reach = self.params.reach_m or (self._robot.body_radius_m + 0.5 * self._robot.sonar.range_m)
+    def _reach_m(self) -> float:
+        if self.params.reach_m is not None:
+            return self.params.reach_m
+        return self._robot.body_radius_m + 0.5 * self._robot.sonar.range_m
+
+    def _ban_near(self, frontier: NDArray[np.bool_], goal_rc: tuple[int, int], res: float) -> None:
+        """Blacklist the frontier cells a goal serves: those within reach of it."""
         rr, cc = np.ogrid[: frontier.shape[0], : frontier.shape[1]]
-        near = (rr - self._goal_rc[0]) ** 2 + (cc - self._goal_rc[1]) ** 2 <= (reach / res) ** 2
+        reach = self._reach_m() / res
+        near = (rr - goal_rc[0]) ** 2 + (cc - goal_rc[1]) ** 2 <= reach * reach
         self._ban(frontier & near, res)
+
+    def _ban_goal(self, grid: OccupancyGrid) -> None:
+        """Give up the current goal: blacklist its frontier cells, drop the path."""
+        frontier = self._last.get("frontier")
+        if frontier is not None and self._goal_rc is not None:
+            self._ban_near(frontier, self._goal_rc, grid.frame.resolution_m)
         self._goal_rc, self._path_xy = None, None
 
     # -- following --------------------------------------------------------------------
     def _remaining_m(self, x_m: float, y_m: float) -> float:
-        """Straight distance to the goal end of the path (``inf`` without a path)."""
+        """Distance left along the path: to its current point, then along it to the goal."""
         if self._path_xy is None or len(self._path_xy) == 0:
             return math.inf
-        gx, gy = self._path_xy[-1]
-        return math.hypot(gx - x_m, gy - y_m)
+        px, py = self._path_xy[self._path_i]
+        return math.hypot(px - x_m, py - y_m) + float(self._path_left[self._path_i])
 
     def _steer(self, obs: Observation) -> Command:
         path, pose = self._path_xy, obs.pose
-        ax, ay, front = avoidance_vector(
+        ax, ay, _ = avoidance_vector(
             obs.ranges_m, self._geometry, influence_m=self.params.avoid_influence_m
         )
+        # Drivable distance along the heading: an echo at angle phi off the heading comes
+        # from a surface near-perpendicular to its ray (the incidence rule), which the body
+        # meets after range / cos(phi); this also sees a wall ahead at the side sonars.
+        ahead = self._geometry.cos_a > 0.25
+        front = float(np.min(obs.ranges_m[ahead] / self._geometry.cos_a[ahead]))
         if path is None or len(path) == 0 or self._arrived_s is not None:
             # No path, or waiting at the goal for the sonars: turn on the spot (sees around).
             return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)

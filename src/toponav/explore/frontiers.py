@@ -52,13 +52,23 @@ class Frontier:
     cost: float
 
 
-def frontier_mask(free: NDArray[np.bool_], unknown: NDArray[np.bool_]) -> NDArray[np.bool_]:
+def frontier_mask(
+    free: NDArray[np.bool_],
+    unknown: NDArray[np.bool_],
+    *,
+    occupied: NDArray[np.bool_] | None = None,
+) -> NDArray[np.bool_]:
     """Known-free cells with at least one unknown 4-neighbour (Yamauchi's frontier cells).
 
     Parameters
     ----------
     free, unknown : ndarray of bool, shape (rows, cols)
         The grid's classification; cells outside the raster count as known (not frontier).
+    occupied : ndarray of bool, optional
+        If given, unknown cells with a known-occupied 8-neighbour do not make frontiers:
+        the thin skin of cells along a wall that sonar evidence leaves undecided (free
+        from one cone, occupied from the echo band of another) is no opening to explore,
+        and chasing it costs a trip per cell.
 
     Returns
     -------
@@ -70,6 +80,13 @@ def frontier_mask(free: NDArray[np.bool_], unknown: NDArray[np.bool_]) -> NDArra
         raise InvalidParameterError(
             f"free and unknown must be 2-D of one shape, got {free.shape} and {unknown.shape}"
         )
+    if occupied is not None:
+        occupied = np.asarray(occupied, dtype=bool)
+        if occupied.shape != free.shape:
+            raise InvalidParameterError(
+                f"occupied shape {occupied.shape} must equal free shape {free.shape}"
+            )
+        unknown = unknown & ~ndimage.binary_dilation(occupied, structure=_EIGHT)
     near_unknown = ndimage.binary_dilation(unknown, structure=_FOUR)
     return free & near_unknown
 
@@ -126,7 +143,8 @@ def rank_frontiers(
     potential_scale, gain_scale : float
         explore_lite's weights of distance and size (its defaults, 3 and 1).
     blacklist : ndarray of bool, optional
-        Cells of frontiers given up on; a cluster touching one is skipped.
+        Frontier cells given up on: they are dropped (a cluster's other cells stay, so a long
+        frontier whose near end cannot be seen from anywhere is still pursued elsewhere).
 
     Returns
     -------
@@ -135,14 +153,15 @@ def rank_frontiers(
     """
     if n_clusters == 0:
         return []
+    if blacklist is not None:
+        labels = np.where(blacklist, 0, labels)
     frontier = labels > 0
+    if not frontier.any():
+        return []
     # For every cell, which frontier cell is nearest and how far (Euclidean, cells).
     gap, (near_r, near_c) = ndimage.distance_transform_edt(~frontier, return_indices=True)
     nearest_label = labels[near_r, near_c]
     candidate = np.isfinite(distance_cells) & (gap <= reach_cells)
-    if blacklist is not None:
-        banned = np.unique(labels[blacklist & frontier])
-        candidate &= ~np.isin(nearest_label, banned[banned > 0])
     rows, cols = np.nonzero(candidate)
     if rows.size == 0:
         return []
@@ -154,14 +173,17 @@ def rank_frontiers(
     first[1:] = cand_label[order][1:] != cand_label[order][:-1]
     best = order[first]
     sizes = np.bincount(labels.ravel(), minlength=n_clusters + 1)
-    index = np.arange(1, n_clusters + 1)
-    centroids = ndimage.center_of_mass(frontier, labels, index)
+    fr, fc = np.nonzero(frontier)
+    fl = labels[fr, fc]
+    with np.errstate(invalid="ignore", divide="ignore"):  # emptied clusters are never used
+        cent_r = np.bincount(fl, weights=fr, minlength=n_clusters + 1) / sizes
+        cent_c = np.bincount(fl, weights=fc, minlength=n_clusters + 1) / sizes
     ranked = []
     for i in best:
         label = int(cand_label[i])
         distance_m = float(cand_dist[i]) * resolution_m
         size_m = float(sizes[label]) * resolution_m
-        cy, cx = centroids[label - 1]
+        cy, cx = cent_r[label], cent_c[label]
         ranked.append(
             Frontier(
                 label=label,
