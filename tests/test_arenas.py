@@ -1,13 +1,16 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from scipy import ndimage
 
 from toponav.errors import MapFormatError, UnknownNameError
 from toponav.world.arenas import arena_from_mapping, arena_names, load_arena, load_arena_file
+from toponav.world.maze_text import parse_maze_text
 from toponav.world.rasterize import has_diagonal_gap
 from toponav.world.reachability import (
     configuration_free,
@@ -83,6 +86,27 @@ def test_maze_corridors_are_two_and_a_half_diameters_wide():
     _, count = ndimage.label(configuration_free(maze.occupied, radius_cells), structure=FOUR)
     assert count == 1
     assert _islands(maze) >= 1  # at least one loop
+
+
+def test_maze_walls_are_where_the_embedded_text_puts_them():
+    maze = load_arena("maze")
+    source = Path(__file__).resolve().parents[1] / "src/toponav/world/arenas/maze.yaml"
+    text = yaml.safe_load(source.read_text())["shapes"][0]["text"]
+    layout = parse_maze_text(text)
+    cell = 0.1875
+
+    def occupied_at(x, y):
+        r, c = maze.frame.world_to_cell(x, y)
+        return bool(maze.occupied[int(r), int(c)])
+
+    for j in range(layout.height + 1):
+        for i in range(layout.width):
+            y = (layout.height - j) * cell
+            assert occupied_at((i + 0.5) * cell, y) == layout.horizontal[j, i]
+    for j in range(layout.height):
+        for i in range(layout.width + 1):
+            y = (layout.height - j - 0.5) * cell
+            assert occupied_at(i * cell, y) == layout.vertical[j, i]
 
 
 def test_office_doors_are_wide_enough_and_there_is_a_loop():

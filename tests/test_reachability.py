@@ -74,8 +74,7 @@ def test_reachable_mask_stops_at_a_gap_narrower_than_the_body():
     occ[14:26, 40] = False  # 12 cm: passable
     mask = reachable_free_mask(_world(occ), (0.2, 0.2), 0.0285)
     assert mask[:, 41:].any()
-    # every free cell of a plain box is touched by the body somewhere (corners too? no:
-    # a disc cannot reach into the corner cell diagonally) -> at least the edge midpoints
+    # the body touches the cells along the walls (not the very corners of the room)
     assert mask[1, 20]
     assert mask[20, 1]
 
