@@ -16,7 +16,14 @@ at the sensor on the body edge:
   whole arc gets the evidence);
 * a max-range reading (``d >= range_m``) clears the cone up to ``range_m`` with the weaker
   ``log_odds_free_max_range`` and marks nothing occupied: no echo may also mean a specular
-  reflection off an oblique wall, so it is weaker evidence than a short reading.
+  reflection off an oblique wall, so it is weaker evidence than a short reading, and (with
+  ``max_range_stops_at_occupied``) it clears only up to the nearest cell already held occupied.
+
+A cell belongs to a cone when its inscribed disc (half a cell) meets the cone, so the cones of
+neighbouring sensors, whose apexes sit apart on the rim, leave no uncovered strip between them.
+The occupied weight is smaller than the free one on purpose: the arc of an oblique echo also
+crosses the free cells just in front of the wall, while true wall cells see almost no free
+evidence, so walls still converge to occupied and the cells in front of them to free.
 
 Log-odds are clamped to ``[log_odds_min, log_odds_max]`` so that a cell can still change its
 mind (a door that closes) after a bounded number of contrary readings. The cells under the
@@ -68,16 +75,33 @@ class InverseSonarModel:
         A cell is free when its log-odds is ``< free_threshold`` (``< 0``) and occupied when
         ``> occupied_threshold`` (``> 0``); unknown otherwise. The defaults are
         p < 0.4 and p > 0.6.
+    max_range_stops_at_occupied : bool
+        A max-range reading clears its cone only up to the nearest cell the grid already
+        holds occupied. Sonar returns no echo from a wall hit at a steep incidence (specular
+        reflection), so without this rule every oblique look would erase known walls and the
+        space behind them.
+    occupied_sigma_fraction : float
+        The occupied evidence of a band cell is weighted by a Gaussian in its angle off the
+        cone axis, with this standard deviation as a fraction of the half-aperture (``> 0``;
+        large values give a flat band). The edges of an oblique cone's arc mostly lie in
+        front of the wall, not on it.
+    log_odds_floor_max_range : float
+        Max-range readings lower a cell no further than this (``log_odds_min`` to
+        ``free_threshold``): no echo is ambiguous, so a wall first glimpsed at a steep angle
+        and cleared recovers after a few head-on echoes instead of a dozen.
     """
 
     log_odds_free: float = -0.85
-    log_odds_occupied: float = 0.9
-    log_odds_free_max_range: float = -0.45
+    log_odds_occupied: float = 0.5
+    log_odds_free_max_range: float = -0.4
     band_m: float = 0.01
     log_odds_min: float = -4.0
     log_odds_max: float = 4.0
     free_threshold: float = -0.4054651081081644  # logit(0.4)
     occupied_threshold: float = 0.4054651081081644  # logit(0.6)
+    max_range_stops_at_occupied: bool = True
+    occupied_sigma_fraction: float = 0.5
+    log_odds_floor_max_range: float = -1.5
 
     def __post_init__(self) -> None:
         for name in (
@@ -89,6 +113,8 @@ class InverseSonarModel:
             "log_odds_max",
             "free_threshold",
             "occupied_threshold",
+            "occupied_sigma_fraction",
+            "log_odds_floor_max_range",
         ):
             value = getattr(self, name)
             require(
@@ -106,6 +132,15 @@ class InverseSonarModel:
         )
         require(self.band_m > 0, f"band_m must be > 0, got {self.band_m}")
         require(
+            self.log_odds_min <= self.log_odds_floor_max_range < self.free_threshold,
+            "log_odds_floor_max_range must lie in [log_odds_min, free_threshold), got "
+            f"{self.log_odds_floor_max_range}",
+        )
+        require(
+            self.occupied_sigma_fraction > 0,
+            f"occupied_sigma_fraction must be > 0, got {self.occupied_sigma_fraction}",
+        )
+        require(
             self.log_odds_min
             < self.free_threshold
             < 0
@@ -117,6 +152,18 @@ class InverseSonarModel:
         )
 
 
+@njit(cache=True, inline="always")
+def _clip_half_plane(pu_lo, pu_hi, nu, nv, pv, m):  # noqa: PLR0917
+    """Clip the interval [pu_lo, pu_hi] of a row at offset pv to nu * pu + nv * pv >= -m."""
+    if nu > 1e-12:
+        return max(pu_lo, (-m - nv * pv) / nu), pu_hi
+    if nu < -1e-12:
+        return pu_lo, min(pu_hi, (-m - nv * pv) / nu)
+    if nv * pv < -m:
+        return 1.0, 0.0  # the whole row lies outside
+    return pu_lo, pu_hi
+
+
 @njit(cache=True, error_model="numpy")
 def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
     """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``)."""
@@ -124,6 +171,9 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
     res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
     l_free, l_occ, l_maxr, band_m = p[6], p[7], p[8], p[9]
     lo_min, lo_max, free_thr, occ_thr = p[10], p[11], p[12], p[13]
+    stop_known = p[14] != 0.0
+    sigma_fraction = p[15]
+    floor_maxr = p[16]
     n = mount_rad.shape[0]
     for k in range(n):
         d = ranges_m[k]
@@ -143,6 +193,7 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
     half_ap = max(half_ap, math.atan(0.5 / max(range_c, 1.0)))
     cos_h = math.cos(half_ap)
     sin_h = math.sin(half_ap)
+    inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
     m = 0.5
     for k in range(n):
         phi = theta_rad + mount_rad[k]
@@ -155,11 +206,13 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
             free_end = range_c
             reach = range_c
             l_clear = l_maxr
+            floor = floor_maxr
             echo = False
         else:
             free_end = d / res
             reach = free_end + band_c
             l_clear = l_free
+            floor = lo_min
             echo = True
         # In axis coordinates p = t a + s b (b = a turned by 90 degrees) the cone is
         # |s| <= t tan(h), t > 0, |p| < reach. A cell counts when its inscribed disc (radius
@@ -184,42 +237,49 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
         n1v = sin_h * dv - cos_h * bv
         n2u = sin_h * du + cos_h * bu
         n2v = sin_h * dv + cos_h * bv
-        for r in range(r0, r1 + 1):
-            pv = r + 0.5 - sv
-            rest2 = reach2 - pv * pv
-            if rest2 <= 0.0:
-                continue
-            # The row meets the cone in one interval of pu (column-centre offset from the apex):
-            # the disc, then each half-plane nu * pu + nv * pv >= -m.
-            half = math.sqrt(rest2)
-            pu_lo = -half
-            pu_hi = half
-            empty = False
-            for nu, nv in ((n1u, n1v), (n2u, n2v), (du, dv)):
-                bound = (-m - nv * pv) / nu if abs(nu) > 1e-12 else 0.0
-                if nu > 1e-12:
-                    pu_lo = max(pu_lo, bound)
-                elif nu < -1e-12:
-                    pu_hi = min(pu_hi, bound)
-                elif nv * pv < -m:
-                    empty = True
-            if empty or pu_lo > pu_hi:
-                continue
-            c0 = max(math.ceil(pu_lo + su - 0.5), 0)
-            c1 = min(math.floor(pu_hi + su - 0.5), cols - 1)
-            free_rest2 = free2 - pv * pv
-            for c in range(c0, c1 + 1):
-                pu = c + 0.5 - su
-                old = lo[r, c]
-                if pu * pu < free_rest2:
-                    new = max(old + l_clear, lo_min)  # Bayes rule in log-odds, clamped
-                elif echo:
-                    new = min(old + l_occ, lo_max)
-                else:
+        # Phase 0 (max-range readings only, when stop_at_known): find the nearest cell of the
+        # cone the grid already holds occupied; phase 1 clears only up to it.
+        first_phase = 0 if (stop_known and not echo and counts[1] + n_occ > 0) else 1
+        for phase in range(first_phase, 2):
+            for r in range(r0, r1 + 1):
+                pv = r + 0.5 - sv
+                rest2 = reach2 - pv * pv
+                if rest2 <= 0.0:
                     continue
-                lo[r, c] = new
-                n_free += int(new < free_thr) - int(old < free_thr)
-                n_occ += int(new > occ_thr) - int(old > occ_thr)
+                # The row meets the cone in one interval of pu (column-centre offset from the
+                # apex): the disc, then each half-plane nu * pu + nv * pv >= -m.
+                half = math.sqrt(rest2)
+                pu_lo, pu_hi = _clip_half_plane(-half, half, n1u, n1v, pv, m)
+                pu_lo, pu_hi = _clip_half_plane(pu_lo, pu_hi, n2u, n2v, pv, m)
+                pu_lo, pu_hi = _clip_half_plane(pu_lo, pu_hi, du, dv, pv, m)
+                if pu_lo > pu_hi:
+                    continue
+                c0 = max(math.ceil(pu_lo + su - 0.5), 0)
+                c1 = min(math.floor(pu_hi + su - 0.5), cols - 1)
+                if phase == 0:
+                    for c in range(c0, c1 + 1):
+                        if lo[r, c] > occ_thr:
+                            pu = c + 0.5 - su
+                            free2 = min(free2, pu * pu + pv * pv)
+                    continue
+                pv2 = pv * pv
+                for c in range(c0, c1 + 1):
+                    pu = c + 0.5 - su
+                    old = lo[r, c]
+                    # the same sum as in phase 0, so a stopping cell is never cleared itself
+                    if pu * pu + pv2 < free2:
+                        # Bayes rule in log-odds, clamped; never raises a cell below its floor
+                        new = old if old <= floor else max(old + l_clear, floor)
+                    elif echo:
+                        # s / dist = sin(angle off the axis); Gaussian weight in that angle
+                        side = pu * bu + pv * bv
+                        w = math.exp(-0.5 * side * side * inv_sig2 / (pu * pu + pv2))
+                        new = min(old + l_occ * w, lo_max)
+                    else:
+                        continue
+                    lo[r, c] = new
+                    n_free += int(new < free_thr) - int(old < free_thr)
+                    n_occ += int(new > occ_thr) - int(old > occ_thr)
     # The body stands here: every cell whose centre lies under it is free for certain.
     body2 = body_c * body_c
     r0 = max(math.floor(vc - body_c), 0)
@@ -259,6 +319,9 @@ def _pack(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> NDArr
             model.log_odds_max,
             model.free_threshold,
             model.occupied_threshold,
+            1.0 if model.max_range_stops_at_occupied else 0.0,
+            model.occupied_sigma_fraction,
+            model.log_odds_floor_max_range,
         ],
         dtype=np.float64,
     )
