@@ -165,7 +165,7 @@ def _fmt_time(cell: CellSummary | None) -> str:
 
 def _speedup(slow: CellSummary | None, fast: CellSummary | None) -> str:
     """Relative time saving of ``fast`` over ``slow``, e.g. ``+38%``."""
-    if slow is None or fast is None or not slow.minutes_mean > 0:
+    if slow is None or fast is None or not slow.minutes_mean > 0 or math.isnan(fast.minutes_mean):
         return "-"
     return f"{100.0 * (1.0 - fast.minutes_mean / slow.minutes_mean):+.0f}%"
 
@@ -197,11 +197,25 @@ def table1_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
             if paper
             else ["-", "-", "-"]
         )
-        row = [ARENA_TITLES.get(world, world), f"{any_cell.lower_bound_min:.2f}", *paper_cols]
+        row = [arena_title(world), f"{any_cell.lower_bound_min:.2f}", *paper_cols]
         row += [_fmt_time(cells[p]) for p in planners]
         row.append(_speedup(cells.get("value-iteration"), cells.get("topological")))
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _fmt_count(value: float) -> str:
+    return "-" if math.isnan(value) else f"{value:.0f}"
+
+
+def arena_title(world: str) -> str:
+    """The paper's name of an arena, or the stem of a world file."""
+    return ARENA_TITLES.get(world, Path(world).stem)
+
+
+def arena_slug(world: str) -> str:
+    """A file-name-safe name: the arena name, or the stem of a world file."""
+    return world if world in ARENA_TITLES else Path(world).stem
 
 
 def table2_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
@@ -224,14 +238,14 @@ def table2_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
         vi = summary.get((world, "value-iteration"))
         topo = summary.get((world, "topological"))
         paper = PAPER_TABLE2.get(world)
-        cells = f"{vi.grid_cells:.0f}" if vi else "-"
-        nodes = f"{topo.graph_nodes:.0f}" if topo else "-"
-        edges = f"{topo.graph_edges:.0f}" if topo else "-"
+        cells = _fmt_count(vi.grid_cells if vi else math.nan)
+        nodes = _fmt_count(topo.graph_nodes if topo else math.nan)
+        edges = _fmt_count(topo.graph_edges if topo else math.nan)
         ratio = "-"
-        if vi and topo and topo.graph_nodes:
-            ratio = f"{vi.grid_cells / topo.graph_nodes:.0f}"
+        if vi and topo and topo.graph_nodes > 0:
+            ratio = _fmt_count(vi.grid_cells / topo.graph_nodes)
         row = [
-            ARENA_TITLES.get(world, world),
+            arena_title(world),
             f"{paper[0]}" if paper else "-",
             cells,
             f"{paper[1]}" if paper else "-",
@@ -246,16 +260,18 @@ def table2_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
 def csv_record(row: TrialRow) -> dict[str, object]:
     """One ``results.csv`` line of a stored trial."""
     r = row.result or {}
-    start = row.config.get("start") or {}
+    start = row.config.get("start") or [None, None, None]
+    if isinstance(start, dict):  # a Pose-like mapping
+        start = [start.get("x_m"), start.get("y_m"), start.get("theta_rad")]
     entities = r.get("entities", {})
     record: dict[str, object] = {
         "key": row.key,
         "world": row.world,
         "planner": row.planner,
         "seed": row.config.get("seed"),
-        "start_x_m": start.get("x_m"),
-        "start_y_m": start.get("y_m"),
-        "start_theta_rad": start.get("theta_rad"),
+        "start_x_m": start[0],
+        "start_y_m": start[1],
+        "start_theta_rad": start[2],
         "trial_status": row.status,
         "grid_cells": entities.get("grid_cells"),
         "graph_nodes": entities.get("graph_nodes"),

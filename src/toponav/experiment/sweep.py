@@ -259,5 +259,5 @@ def _run_dask(
             client.submit(_safe_call, runner, cfg, key=f"trial-{key}", pure=False): key
             for key, cfg in pending
         }
-        for future in as_completed(futures):
+        for future in as_completed(list(futures), loop=client.loop):
             record(futures[future], future.result())

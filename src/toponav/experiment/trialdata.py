@@ -122,8 +122,16 @@ def decode_map(data: dict[str, Any]) -> tuple[NDArray[np.uint8], tuple[float, fl
     return codes, (x0, x0 + res * data["cols"], y0, y0 + res * data["rows"])
 
 
+def as_networkx(graph: Any) -> Any:
+    """The networkx graph of a snapshot's ``graph``: a ``TopoGraph`` or already networkx."""
+    if graph is None or hasattr(graph, "nodes"):
+        return graph
+    return getattr(graph, "graph", None)
+
+
 def encode_graph(graph: Any) -> dict[str, Any] | None:
-    """Node positions ``[[x, y], ...]`` and edges ``[[i, j], ...]`` of a networkx graph."""
+    """Node positions ``[[x, y], ...]`` and edges ``[[i, j], ...]`` of a (Topo)graph."""
+    graph = as_networkx(graph)
     if graph is None:
         return None
     nodes = list(graph.nodes)

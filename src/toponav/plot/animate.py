@@ -23,6 +23,7 @@ from matplotlib.patches import Circle, Wedge
 from numpy.typing import NDArray
 
 from toponav.errors import InvalidParameterError
+from toponav.experiment.trialdata import as_networkx
 from toponav.frame import GridFrame
 from toponav.robot import RobotSpec
 
@@ -59,7 +60,7 @@ def _extent(frame: GridFrame) -> tuple[float, float, float, float]:
 def _plan_artists(ax: plt.Axes, snapshot: dict[str, Any], extent) -> list[Any]:
     """Draw the plan in use; return the artists so the next frame can remove them."""
     artists: list[Any] = []
-    graph = snapshot.get("graph")
+    graph = as_networkx(snapshot.get("graph"))
     if graph is not None and graph.number_of_nodes():
         xy = {n: (float(d["x"]), float(d["y"])) for n, d in graph.nodes(data=True)}
         segments = [(xy[a], xy[b]) for a, b in graph.edges()]

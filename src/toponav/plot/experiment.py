@@ -14,7 +14,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from toponav.experiment.report import ARENA_TITLES, PLANNER_ORDER
+from toponav.experiment.report import PLANNER_ORDER, arena_slug, arena_title
 from toponav.experiment.store import TrialRow
 from toponav.experiment.trialdata import decode_map
 
@@ -117,7 +117,7 @@ def write_sweep_figures(rows: Sequence[TrialRow], out_dir: Path) -> list[Path]:
     """``coverage_<arena>.png`` and ``runs_<arena>.png`` for every arena in ``rows``."""
     written = []
     for world, group in _by_world(rows).items():
-        title = ARENA_TITLES.get(world, world)
-        written.append(plot_coverage(group, Path(out_dir) / f"coverage_{world}.png", title=title))
-        written.append(plot_runs(group, Path(out_dir) / f"runs_{world}.png", title=title))
+        title, slug = arena_title(world), arena_slug(world)
+        written.append(plot_coverage(group, Path(out_dir) / f"coverage_{slug}.png", title=title))
+        written.append(plot_runs(group, Path(out_dir) / f"runs_{slug}.png", title=title))
     return written

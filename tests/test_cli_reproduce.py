@@ -1,0 +1,99 @@
+"""``toponav reproduce``: killed with SIGKILL mid-sweep and restarted, it loses and repeats nothing."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from toponav.cli import main
+from toponav.cli.reproduce import ProgressBar
+from toponav.experiment.store import ResultStore
+from toponav.experiment.sweep import WALL_CLOCK_FIELDS
+
+TINY = str(Path(__file__).parent / "data" / "tiny_two_rooms.yaml")
+ARGS = ["reproduce", "--worlds", TINY, "--trials", "4", "--max-sim-time", "60", "--no-figures",
+        "--planners", "frontier", "value-iteration", "topological"]  # fmt: skip
+TOTAL = 12
+
+
+def _rows(out: Path) -> dict[str, tuple]:
+    with ResultStore(out / "results.sqlite") as store:
+        return {
+            row.key: (row.status, {k: v for k, v in row.result.items()
+                                   if k not in WALL_CLOCK_FIELDS}, row.samples, row.artifacts)
+            for row in store.rows()
+        }  # fmt: skip
+
+
+def _count(db: Path) -> int:
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(db, timeout=1.0) as conn:
+            return int(conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0])
+    except sqlite3.OperationalError:  # table not created yet
+        return 0
+
+
+@pytest.mark.slow
+def test_sigkill_mid_sweep_then_restart_equals_an_uninterrupted_sweep(tmp_path):
+    killed, clean = tmp_path / "killed", tmp_path / "clean"
+    cmd = [sys.executable, "-m", "toponav.cli", *ARGS, "--quiet"]
+    proc = subprocess.Popen([*cmd, "--out", str(killed)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while _count(killed / "results.sqlite") < 3:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "the sweep never stored three trials"
+            time.sleep(0.01)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL
+    partial = _count(killed / "results.sqlite")
+    assert 3 <= partial < TOTAL, "the kill came too late to interrupt the sweep"
+
+    assert main([*ARGS, "--quiet", "--out", str(killed)]) == 0
+    assert main([*ARGS, "--quiet", "--out", str(clean)]) == 0
+    resumed, reference = _rows(killed), _rows(clean)
+    assert len(resumed) == TOTAL == _count(killed / "results.sqlite")  # each trial once
+    assert resumed == reference
+    assert all(status == "ok" for status, *_ in resumed.values())
+    # Nothing that finished before the kill ran again: a third start runs nothing.
+    assert main([*ARGS, "--quiet", "--out", str(killed)]) == 0
+    for name in ("table1.md", "table2.md", "results.csv"):
+        assert (killed / name).stat().st_size > 0
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
+    assert main(["reproduce", "--planners", "frontiers", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'frontier'" in err
+    assert len(err.strip().splitlines()) == 1
+    assert main(["reproduce", "--worlds", TINY, "--trials", "0", "--out", str(tmp_path)]) == 2
+    assert "trials" in capsys.readouterr().err
+
+
+def test_progress_bar_shows_counts_and_eta():
+    stream = io.StringIO()
+    bar = ProgressBar(stream, width=10)
+    bar(2, 10, None)  # two already stored
+    bar(3, 10, None)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("[##........] 2/10  20%")
+    assert "ETA ?" in lines[0]
+    assert "3/10" in lines[1]
+    assert "ETA 0:00:" in lines[1]
