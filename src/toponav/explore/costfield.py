@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -77,10 +78,21 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
         math.isfinite(radius_cells) and radius_cells >= 0,
         f"radius_cells must be >= 0, got {radius_cells}",
     )
+    dr, dc = _disc_offsets(float(radius_cells))
+    return dr.copy(), dc.copy()
+
+
+@lru_cache(maxsize=64)
+def _disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    # Cached: every replan needs the same two discs; callers get read-only arrays.
     n = math.floor(radius_cells)
     dr, dc = np.mgrid[-n : n + 1, -n : n + 1]
     keep = dr * dr + dc * dc <= radius_cells * radius_cells + 1e-9
-    return dr[keep].astype(np.int64), dc[keep].astype(np.int64)
+    out_r = dr[keep].astype(np.int64)
+    out_c = dc[keep].astype(np.int64)
+    out_r.setflags(write=False)
+    out_c.setflags(write=False)
+    return out_r, out_c
 
 
 @njit(cache=True)
@@ -245,7 +257,11 @@ def configuration_space(free: NDArray[np.bool_], radius_cells: float) -> NDArray
         The configuration space (a subset of ``free``).
     """
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    dr, dc = disc_offsets(radius_cells)
+    require(
+        math.isfinite(radius_cells) and radius_cells >= 0,
+        f"radius_cells must be >= 0, got {radius_cells}",
+    )
+    dr, dc = _disc_offsets(float(radius_cells))
     out = np.empty_like(free)
     _erode_kernel(free, dr, dc, out)
     return out
@@ -376,7 +392,7 @@ def cost_to_unexplored(
     frontier = np.empty_like(free)
     _frontier_kernel(free, unknown, ignored_arr, frontier)
     goal = np.zeros_like(free)
-    dr, dc = disc_offsets(goal_radius_cells)
+    dr, dc = _disc_offsets(float(goal_radius_cells))
     _goal_kernel(passable, frontier, occupied, dr, dc, goal)
     cost, sweeps = sweep_cost_field(passable, goal)
     return CostField(cost=cost, passable=passable, goal=goal, frontier=frontier, sweeps=sweeps)

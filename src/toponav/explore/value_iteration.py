@@ -80,26 +80,27 @@ def _clear_in_field(cost, r0, c0, r1, c1):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _descend(cost, u, v, lookahead, search):  # pragma: no cover - compiled
+def _descend(cost, passable, u, v, lookahead, search):  # noqa: PLR0917  # pragma: no cover
     """Aim point of the steepest-descent chain from the cell under image point (u, v).
 
     Returns ``(du, dv, cost_here, status)``: the image-frame offset from (u, v) to the aim
-    point, the cost at the start cell, and status 0 = no field cell near the robot,
-    1 = descending, 2 = standing in the goal region.
+    point, the cost at the start cell (the robot's, or the nearest configuration-space cell
+    within ``search``), and status 0 = no configuration-space cell near the robot,
+    1 = descending, 2 = standing in the goal region, 3 = no goal reachable from here.
     """
     rows, cols = cost.shape
     r = math.floor(v)
     c = math.floor(u)
     br = -1
     bc = -1
-    if 0 <= r < rows and 0 <= c < cols and np.isfinite(cost[r, c]):
+    if 0 <= r < rows and 0 <= c < cols and passable[r, c]:
         br = r
         bc = c
     else:
         best = np.inf
         for rr in range(r - search, r + search + 1):
             for cc in range(c - search, c + search + 1):
-                if 0 <= rr < rows and 0 <= cc < cols and np.isfinite(cost[rr, cc]):
+                if 0 <= rr < rows and 0 <= cc < cols and passable[rr, cc]:
                     d = (rr + 0.5 - v) ** 2 + (cc + 0.5 - u) ** 2
                     if d < best:
                         best = d
@@ -107,6 +108,8 @@ def _descend(cost, u, v, lookahead, search):  # pragma: no cover - compiled
                         bc = cc
     if br < 0:
         return 0.0, 0.0, np.inf, 0
+    if not np.isfinite(cost[br, bc]):
+        return 0.0, 0.0, np.inf, 3
     here = cost[br, bc]
     if here == 0.0:
         return 0.0, 0.0, 0.0, 2
@@ -185,6 +188,11 @@ class ValueIterationExplorer:
     ----------
     replan_interval_s : float
         Simulated seconds between cost-matrix computations (also replanned on arrival).
+    replan_new_cells : int
+        Replan early once the grid has classified this many new cells since the last plan
+        (new map may have resolved the goal being driven to).
+    min_replan_gap_s : float
+        Shortest time between two replans triggered by arrival or new cells.
     clearance_m : float
         Extra margin added to the body radius for configuration space.
     goal_reach_m : float
@@ -210,6 +218,8 @@ class ValueIterationExplorer:
         self,
         *,
         replan_interval_s: float = 2.0,
+        replan_new_cells: int = 150,
+        min_replan_gap_s: float = 0.25,
         clearance_m: float = 0.01,
         goal_reach_m: float = 0.02,
         lookahead_cells: int = 10,
@@ -224,6 +234,8 @@ class ValueIterationExplorer:
     ) -> None:
         for key, value in (
             ("replan_interval_s", replan_interval_s),
+            ("replan_new_cells", replan_new_cells),
+            ("min_replan_gap_s", min_replan_gap_s),
             ("goal_dwell_s", goal_dwell_s),
             ("stuck_timeout_s", stuck_timeout_s),
             ("avoid_influence_m", avoid_influence_m),
@@ -242,6 +254,8 @@ class ValueIterationExplorer:
             f"lookahead_cells must be an int >= 1, got {lookahead_cells!r}",
         )
         self.replan_interval_s = float(replan_interval_s)
+        self.replan_new_cells = int(replan_new_cells)
+        self.min_replan_gap_s = float(min_replan_gap_s)
         self.clearance_m = float(clearance_m)
         self.goal_reach_m = float(goal_reach_m)
         self.lookahead_cells = int(lookahead_cells)
@@ -264,6 +278,7 @@ class ValueIterationExplorer:
         self._next_replan_s = -math.inf
         self._last_replan_s = -math.inf
         self._dwell_since: float | None = None
+        self._known_at_plan = 0
         self._monitor = ProgressMonitor()
         self._status = ExplorerStatus()
         self._decisions = 0
@@ -299,22 +314,39 @@ class ValueIterationExplorer:
             res,
             geom.range_m,
         )
-        if t >= self._next_replan_s:
+        known = grid.known_count()
+        if t >= self._next_replan_s or (
+            known - self._known_at_plan >= self.replan_new_cells
+            and t - self._last_replan_s >= self.min_replan_gap_s
+        ):
             self._replan(grid, t, u, v)
             if self._status.state != "running":
                 return Command(0.0, 0.0)
         du, dv, _, state = _descend(
-            self._field.cost, u, v, self.lookahead_cells, self._search_cells
+            self._field.cost, self._field.passable, u, v, self.lookahead_cells, self._search_cells
         )
-        if state == 2 and t - self._last_replan_s >= 0.25:
-            # Arrived: the sonars have looked at the goal's frontier; replan on what they
-            # saw (and give the goal up if it is still there after the dwell).
-            self._replan(grid, t, u, v)
-            if self._status.state != "running":
-                return Command(0.0, 0.0)
-            du, dv, _, state = _descend(
-                self._field.cost, u, v, self.lookahead_cells, self._search_cells
-            )
+        if state == 2:
+            # In the goal region: stop and let the sonars look. Replan on what they saw;
+            # a goal still there after goal_dwell_s is given up (see _replan).
+            if self._dwell_since is None:
+                self._dwell_since = t
+            if t - self._last_replan_s >= self.min_replan_gap_s:
+                self._replan(grid, t, u, v)
+                if self._status.state != "running":
+                    return Command(0.0, 0.0)
+                du, dv, _, state = _descend(
+                    self._field.cost,
+                    self._field.passable,
+                    u,
+                    v,
+                    self.lookahead_cells,
+                    self._search_cells,
+                )
+            if state == 2:
+                # Turning in place sweeps the cones' rays over the cells between them.
+                return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
+        else:
+            self._dwell_since = None
         theta = pose.theta_rad
         ct = math.cos(theta)
         st = math.sin(theta)
@@ -390,29 +422,29 @@ class ValueIterationExplorer:
         unknown = grid.unknown_mask()
         free = grid.free_mask() & ~self._hits
         occupied = ~(free | unknown)
+        # "Unexplored" means never classified: a cell whose evidence hovers around the
+        # thresholds (just in front of a wall) would otherwise blink in and out of the
+        # frontier and send the robot back and forth.
+        np.logical_or(self._ignored, ~unknown, out=self._ignored)
         field = self._compute(free, unknown, occupied)
-        _, _, here, state = _descend(field.cost, u, v, 1, self._search_cells)
-        if state == 2:
-            if self._dwell_since is None:
-                self._dwell_since = t
-            elif t - self._dwell_since >= self.goal_dwell_s:
-                self._give_up_near(field, u, v)
-                field = self._compute(free, unknown, occupied)
-                _, _, here, state = _descend(field.cost, u, v, 1, self._search_cells)
-                self._dwell_since = None
-        else:
+        _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
+        dwell = self._dwell_since
+        if state == 2 and dwell is not None and t - dwell >= self.goal_dwell_s:
+            self._give_up_near(field, u, v)
+            field = self._compute(free, unknown, occupied)
+            _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
             self._dwell_since = None
         self._field = field
         self._planning_wall_s += time.perf_counter() - wall0
         self._last_replan_s = t
         self._next_replan_s = t + self.replan_interval_s
         self._grid_cells = int(np.count_nonzero(field.passable))
-        known = grid.known_count() + self._hit_count
+        self._known_at_plan = grid.known_count()
+        known = self._known_at_plan + self._hit_count
         self._monitor = observe_progress(self._monitor, t, known, here)
         # Complete when the robot's component of configuration space holds no goal, or, if
         # the robot is not near configuration space at all, when no goal exists anywhere.
-        no_goal_here = state != 0 and not math.isfinite(here)
-        if no_goal_here or (state == 0 and not field.goal.any()):
+        if state == 3 or (state == 0 and not field.goal.any()):
             self._status = ExplorerStatus("complete", self._complete_reason(field))
         elif t - self._monitor.last_progress_s >= self.stuck_timeout_s:
             self._status = ExplorerStatus(
@@ -441,7 +473,7 @@ class ValueIterationExplorer:
         keep = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
         r, c = r[keep], c[keep]
         hit = field.frontier[r, c]
-        self._given_up += int(np.count_nonzero(hit & ~self._ignored[r, c]))
+        self._given_up += int(np.count_nonzero(hit))
         self._ignored[r[hit], c[hit]] = True
 
     def _complete_reason(self, field: CostField) -> str:
