@@ -1,4 +1,4 @@
-"""``toponav reproduce``: killed with SIGKILL mid-sweep and restarted, it loses and repeats nothing."""
+"""``toponav reproduce``: SIGKILL mid-sweep, restart: nothing lost, nothing run twice."""
 
 from __future__ import annotations
 
