@@ -77,6 +77,7 @@ def _chain_kernel(img, step):
     for i in range(n_pix):
         deg[pix[i]] = _reduced(img, pix[i], step, nb)
     node_of = np.full(n, -1, np.int32)
+    parent = np.full(n, -1, np.int64)
     node_rep = np.empty(n_pix + 1, np.int64)
     node_kind = np.empty(n_pix + 1, np.int8)
     n_nodes = 0
@@ -123,6 +124,22 @@ def _chain_kernel(img, step):
                 best = stack[m]
         node_rep[n_nodes] = best
         node_kind[n_nodes] = 1
+        # BFS tree of the cluster rooted at the representative: the pixel route from any
+        # member to the node's own pixel (a cluster may wrap around a one-pixel hole).
+        top = 0
+        stack[top] = best
+        top += 1
+        head = 0
+        parent[best] = best
+        while head < top:
+            g = stack[head]
+            head += 1
+            for k in range(8):
+                h = g + _DR[k] * step + _DC[k]
+                if node_of[h] == n_nodes and parent[h] < 0:
+                    parent[h] = g
+                    stack[top] = h
+                    top += 1
         n_nodes += 1
     consumed = np.zeros(n, np.bool_)
     chain_pix = np.empty(2 * n_pix + 2, np.int64)
@@ -204,6 +221,7 @@ def _chain_kernel(img, step):
         n_nodes += 1
     return (
         node_of,
+        parent,
         node_rep[:n_nodes].copy(),
         node_kind[:n_nodes].copy(),
         chain_pix[:used].copy(),
@@ -225,6 +243,10 @@ class Chains:
         ``KIND_END``, ``KIND_JUNCTION`` or ``KIND_RING`` (names in ``KIND_NAMES``).
     node_label : ndarray of int32, shape (rows, cols)
         Node id of every node pixel (all pixels of a junction cluster), ``-1`` elsewhere.
+    node_route : ndarray of int64, shape (rows, cols)
+        For a junction-cluster pixel, the flat index ``row * cols + col`` of the next pixel on
+        its route (inside the cluster) to the node's representative, which points to itself;
+        ``-1`` elsewhere.
     src, dst : ndarray of int, shape (M,)
         End nodes of each chain (equal for a self-loop).
     paths : tuple of ndarray, each shape (K, 2)
@@ -235,6 +257,7 @@ class Chains:
     node_rc: NDArray[np.int64]
     node_kind: NDArray[np.int8]
     node_label: NDArray[np.int32]
+    node_route: NDArray[np.int64]
     src: NDArray[np.int64]
     dst: NDArray[np.int64]
     paths: tuple[NDArray[np.int64], ...]
@@ -248,6 +271,16 @@ class Chains:
     def n_chains(self) -> int:
         """Number of chains."""
         return len(self.paths)
+
+    def route_to_node(self, row: int, col: int) -> NDArray[np.int64]:
+        """Pixels ``[row, col]`` from a node pixel to its node's representative (inclusive)."""
+        cols = self.node_label.shape[1]
+        out = [(row, col)]
+        f = int(self.node_route[row, col])
+        while f >= 0 and (f // cols, f % cols) != out[-1]:
+            out.append((f // cols, f % cols))
+            f = int(self.node_route[f // cols, f % cols])
+        return np.array(out, np.int64)
 
 
 def chain_skeleton(skeleton: ArrayLike) -> Chains:
@@ -280,15 +313,18 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
     padded = np.zeros((rows + 2, cols + 2), np.uint8)
     padded[1:-1, 1:-1] = arr
     step = cols + 2
-    node_of, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(padded.reshape(-1), step)
+    node_of, parent, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(padded.reshape(-1), step)
     node_rc = np.stack([rep // step - 1, rep % step - 1], axis=1).astype(np.int64)
     rc = np.stack([cpix // step - 1, cpix % step - 1], axis=1).astype(np.int64)
     paths = tuple(rc[coff[i] : coff[i + 1]] for i in range(len(csrc)))
     label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
+    par = parent.reshape(rows + 2, cols + 2)[1:-1, 1:-1]
+    route = np.where(par >= 0, (par // step - 1) * cols + (par % step - 1), -1)
     return Chains(
         node_rc=node_rc.reshape(-1, 2),
         node_kind=kind,
         node_label=label,
+        node_route=route,
         src=csrc.astype(np.int64),
         dst=cdst.astype(np.int64),
         paths=paths,

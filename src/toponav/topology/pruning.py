@@ -105,7 +105,13 @@ class ChainGraph:
         for i in rc:
             g.incident[i] = []
         for a, b, path in zip(chains.src, chains.dst, chains.paths, strict=True):
-            g.add_edge(int(a), int(b), np.asarray(path, dtype=np.int64))
+            p = np.asarray(path, dtype=np.int64)
+            # Route the chain's ends through their junction clusters to the node pixels.
+            head = chains.route_to_node(int(p[0, 0]), int(p[0, 1]))
+            tail = chains.route_to_node(int(p[-1, 0]), int(p[-1, 1]))
+            if len(head) > 1 or len(tail) > 1:
+                p = np.concatenate([head[::-1], p[1:-1], tail])
+            g.add_edge(int(a), int(b), p)
         return g
 
     def add_edge(self, a: int, b: int, path: NDArray[np.int64]) -> None:

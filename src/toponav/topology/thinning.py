@@ -21,12 +21,16 @@ staircases survive. Three documented steps make it usable:
    ``2 <= NZ <= 6``) in the current image. Such a pixel is a simple point for the
    (foreground 8, background 4) connectivity pair, so every deletion keeps the number of
    8-connected components and of 4-connected holes; a region never vanishes (its last pixels
-   have ``NZ < 2``) and an empty room ends as its medial line or centre point.
-2. **Irreducibility.** After the passes converge, every remaining pixel that is simple (one
-   8-connected run of neighbours, a 4-adjacent background pixel) and not an end point
-   (``NZ >= 2``) is deleted sequentially. This removes the staircase corners
-   (``Z0 = 2`` but 8-simple) and 2 x 2 blocks, so the result is one pixel wide; a 2 x 2 block
-   remains only where each of its pixels is needed for connectivity.
+   have ``NZ < 2``) and an empty room ends as its medial line or centre point. The guard
+   also keeps *tips* (``NZ = 2``, the two neighbours touching, one diagonal): the published
+   rule erodes a diagonal strand two pixels wide from its tip, pass after pass, so a
+   region without holes (two rooms and a diagonal corridor) would shrink to a few pixels.
+2. **One pixel wide.** After the passes converge, remaining pixels that are simple (one
+   8-connected run of neighbours, a 4-adjacent background pixel) are deleted sequentially
+   when they are a staircase corner or a 2-pixel tip (``NZ = 2``: ``Z0 = 2`` yet 8-simple)
+   or belong to a 2 x 2 block, until none is left. The result is one pixel wide: no
+   staircase pixel can go without changing connectivity, and a 2 x 2 block remains only
+   where each of its pixels is needed for connectivity (four branches meeting).
 3. **Work where the pixels are.** Each pass visits only a list of border pixels; the next list
    is the foreground within the 5 x 5 window of a deleted pixel (the rule reads ``Z0(P2)`` and
    ``Z0(P4)``, two pixels away), so a whole run costs O(free cells), not O(passes x image).
@@ -50,15 +54,17 @@ NEIGHBOUR_OFFSETS = np.array(
 _PAD = 2  # the rule reads pixels two away (the neighbours of P2 and P4)
 
 
-def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray]:
+def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """Lookup tables indexed by the 8-bit neighbour code (bit k set <=> P(k+2) non-zero).
 
-    Returns NZ, Z0 (paper's transition count) and SIMPLE (8/4 simple point: exactly one
-    8-connected component among the neighbours and a 4-adjacent background neighbour).
+    Returns NZ, Z0 (the paper's transition count), GUARD (still deletable when its turn comes
+    in a pass: ``2 <= NZ <= 6``, ``Z0 = 1``, not a tip) and REMOVABLE (deleted by the
+    one-pixel-wide step).
     """
     nz = np.zeros(256, np.int64)
     z0 = np.zeros(256, np.int64)
-    simple = np.zeros(256, np.bool_)
+    guard = np.zeros(256, np.bool_)
+    removable = np.zeros(256, np.bool_)
     offs = [tuple(o) for o in NEIGHBOUR_OFFSETS]
     for code in range(256):
         bits = [(code >> k) & 1 for k in range(8)]
@@ -78,12 +84,27 @@ def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray]:
                 if i < j and max(abs(offs[i][0] - offs[j][0]), abs(offs[i][1] - offs[j][1])) == 1:
                     parent[find(i)] = find(j)
         components = len({find(k) for k in on})
-        four_background = any(bits[k] == 0 for k in (0, 2, 4, 6))
-        simple[code] = components == 1 and four_background
-    return nz, z0, simple
+        n4 = sum(bits[k] for k in (0, 2, 4, 6))
+        simple = components == 1 and n4 < 4
+        # A tip: two touching neighbours, one of them diagonal; it ends a strand. The
+        # published rule deletes it, and the next pixel of a diagonal strand two pixels wide
+        # is a tip again, pass after pass: two rooms joined by a diagonal corridor would thin
+        # to a few pixels. The guard keeps tips as end points.
+        tip = nz[code] == 2 and n4 == 1
+        guard[code] = 2 <= nz[code] <= 6 and z0[code] == 1 and not tip
+        # 2 x 2 windows through P1: (N, NW, W), (W, SW, S), (S, SE, E), (E, NE, N).
+        block = any(bits[a] and bits[b] and bits[c] for a, b, c in ((0, 1, 2), (2, 3, 4),
+                                                                    (4, 5, 6), (6, 7, 0)))
+        # The one-pixel-wide step removes simple pixels with exactly two 4-neighbours (the
+        # corners of staircases, ``Z0 = 2`` yet 8-simple) and simple pixels of 2 x 2 blocks.
+        # Simple pixels with three 4-neighbours (the centre of a T's bar) stay, so a T keeps
+        # its junction on the bar instead of being cut into a Y. Tips (two touching
+        # neighbours, one diagonal) stay: removing them would eat a strand from its end.
+        removable[code] = simple and nz[code] >= 2 and (n4 == 2 or block)
+    return nz, z0, guard, removable
 
 
-_NZ, _Z0, _SIMPLE = _neighbour_tables()
+_NZ, _Z0, _GUARD, _REMOVABLE = _neighbour_tables()
 
 
 @njit(cache=True, inline="always")
@@ -110,7 +131,7 @@ def _code(img, flat, step):
 
 
 @njit(cache=True)
-def _thin_kernel(img, step, guarded, nz_t, z0_t, simple_t):  # noqa: PLR0917
+def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa: PLR0917
     """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count."""
     n = img.size
     n_fg = 0
@@ -152,11 +173,8 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, simple_t):  # noqa: PLR0917
         n_deleted = 0
         for i in range(n_marked):
             f = marked[i]
-            if guarded:
-                code = _code(img, f, step)
-                nz = nz_t[code]
-                if nz < 2 or nz > 6 or z0_t[code] != 1:
-                    continue
+            if guarded and not guard_t[_code(img, f, step)]:
+                continue
             img[f] = 0
             marked[n_deleted] = f
             n_deleted += 1
@@ -177,13 +195,13 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, simple_t):  # noqa: PLR0917
                         todo[count] = g
                         count += 1
     if guarded:
-        _irreducible(img, step, nz_t, simple_t)
+        _irreducible(img, step, removable_t)
     return passes
 
 
 @njit(cache=True)
-def _irreducible(img, step, nz_t, simple_t):
-    """Delete, sequentially, every simple pixel that is not an end point (until none is left)."""
+def _irreducible(img, step, removable_t):
+    """Delete, sequentially, removable pixels (``removable_t``) until none is left."""
     n = img.size
     n_sk = 0
     for f in range(n):
@@ -206,8 +224,7 @@ def _irreducible(img, step, nz_t, simple_t):
         queued[f] = False
         if not img[f]:
             continue
-        code = _code(img, f, step)
-        if nz_t[code] >= 2 and simple_t[code]:
+        if removable_t[_code(img, f, step)]:
             img[f] = 0
             for dr in range(-1, 2):
                 for dc in range(-1, 2):
@@ -231,7 +248,8 @@ def _run(free: NDArray[np.bool_], guarded: bool) -> tuple[NDArray[np.bool_], int
     rows, cols = free.shape
     padded = np.zeros((rows + 2 * _PAD, cols + 2 * _PAD), np.uint8)
     padded[_PAD:-_PAD, _PAD:-_PAD] = free
-    passes = _thin_kernel(padded.reshape(-1), padded.shape[1], guarded, _NZ, _Z0, _SIMPLE)
+    flat = padded.reshape(-1)
+    passes = _thin_kernel(flat, padded.shape[1], guarded, _NZ, _Z0, _GUARD, _REMOVABLE)
     return padded[_PAD:-_PAD, _PAD:-_PAD].view(np.bool_).copy(), int(passes)
 
 
