@@ -11,7 +11,14 @@ from hypothesis import strategies as st
 from numba import njit
 
 from toponav.errors import InvalidParameterError
-from toponav.raycast import cast_ray, first_hit_distance, segment_is_clear
+from toponav.raycast import (
+    cast_ray,
+    cast_ray_kernel,
+    cast_ray_padded_kernel,
+    first_hit_distance,
+    pad_blocked,
+    segment_is_clear,
+)
 
 
 def test_wall_at_known_distance_all_four_directions():
@@ -215,3 +222,30 @@ def test_cast_never_passes_through_blocked_cell(blocked, u0, v0, angle):
         for rr in (r - 1, r, r + 1)
         for cc in (c - 1, c, c + 1)
     )
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    blocked=worlds,
+    u0=st.floats(-1.0, 12.999, allow_nan=False),
+    v0=st.floats(-1.0, 12.999, allow_nan=False),
+    angle=st.floats(0.0, 2 * math.pi, allow_nan=False),
+    max_t=st.floats(0.0, 30.0, allow_nan=False),
+)
+def test_padded_kernel_equals_reference_kernel(blocked, u0, v0, angle, max_t):
+    """The sonar's bounds-check-free kernel returns what the reference kernel returns."""
+    du, dv = math.cos(angle), math.sin(angle)
+    fast = cast_ray_padded_kernel(pad_blocked(blocked), u0, v0, du, dv, max_t)
+    ref = cast_ray_kernel(np.ascontiguousarray(blocked), u0, v0, du, dv, max_t)
+    assert fast[0] == pytest.approx(ref[0], abs=1e-12)
+    assert fast[1:] == pytest.approx(ref[1:], abs=1e-12)
+
+
+def test_padded_kernel_diagonal_corner():
+    blocked = np.zeros((4, 4), bool)
+    blocked[1, 2] = True
+    blocked[2, 1] = True
+    s = math.sqrt(0.5)
+    t, nu, nv = cast_ray_padded_kernel(pad_blocked(blocked), 1.5, 1.5, s, s, 10.0)
+    assert t == pytest.approx(math.sqrt(0.5))
+    assert (nu, nv) == pytest.approx((-s, -s))

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
-from toponav.raycast import first_hit_distance
+from toponav.raycast import first_hit_distance, pad_blocked
 from toponav.robot import load_robot
 from toponav.sonar import (
     SonarRing,
@@ -207,6 +207,7 @@ def test_empty_space_skipping_changes_nothing(occ, u, v, theta):
             ring.cos_max_incidence, RES, noise)
     fast = np.empty(ring.count)
     slow = np.empty(ring.count)
-    ring_kernel(occ, clearance_field(occ), normals, *args, fast)
-    ring_kernel(occ, -np.ones((1, 1)), normals, *args, slow)
+    padded = pad_blocked(occ)
+    ring_kernel(padded, clearance_field(occ), normals, *args, fast)
+    ring_kernel(padded, -np.ones((1, 1)), normals, *args, slow)
     np.testing.assert_allclose(fast, slow, atol=1e-9, rtol=0)

@@ -40,9 +40,12 @@ from toponav.errors import InvalidParameterError
 
 __all__ = [
     "cast_ray",
+    "cast_ray_flat_kernel",
     "cast_ray_kernel",
+    "cast_ray_padded_kernel",
     "first_hit_distance",
     "first_hit_distance_kernel",
+    "pad_blocked",
     "segment_is_clear",
     "segment_is_clear_kernel",
 ]
@@ -141,6 +144,93 @@ def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
             t_max_v += t_delta_v
             if side_u or flat[idx]:
                 return t, -step_u * 0.7071067811865476, -step_v * 0.7071067811865476
+
+
+def pad_blocked(blocked: ArrayLike) -> NDArray[np.bool_]:
+    """``blocked`` with a one-cell border of blocked cells, C-contiguous.
+
+    The input of :func:`cast_ray_padded_kernel`, which needs no bounds checks because the
+    border stops every ray that starts inside (or on the edge of) the raster.
+    """
+    return np.ascontiguousarray(np.pad(_as_blocked(blocked), 1, constant_values=True))
+
+
+@njit(cache=True)
+def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """:func:`cast_ray_kernel` on a flattened :func:`pad_blocked` raster, no bounds checks.
+
+    ``flat = padded.reshape(-1)``, ``stride = padded.shape[1]``, ``n_rows_padded =
+    padded.shape[0]``; coordinates are those of the *unpadded* raster. Same traversal and
+    results as :func:`cast_ray_kernel`, with a third of its per-ray overhead: the inner loop
+    of the sonar ring, which flattens once per scan.
+    """
+    col = math.floor(u0)
+    row = math.floor(v0)
+    if row < -1 or col < -1 or row > n_rows_padded - 2 or col > stride - 2:
+        return 0.0, 0.0, 0.0
+    idx = (row + 1) * stride + col + 1
+    if flat[idx]:
+        return 0.0, 0.0, 0.0
+    inf = math.inf
+    if dir_u != 0.0:
+        inv_u = 1.0 / dir_u
+        step_u = 1 if dir_u > 0.0 else -1
+        t_max_u = ((col + 1.0 if dir_u > 0.0 else col) - u0) * inv_u
+        t_delta_u = abs(inv_u)
+    else:
+        step_u = 0
+        t_max_u = inf
+        t_delta_u = inf
+    if dir_v != 0.0:
+        inv_v = 1.0 / dir_v
+        step_v = stride if dir_v > 0.0 else -stride
+        t_max_v = ((row + 1.0 if dir_v > 0.0 else row) - v0) * inv_v
+        t_delta_v = abs(inv_v)
+    else:
+        step_v = 0
+        t_max_v = inf
+        t_delta_v = inf
+    while True:
+        if t_max_u < t_max_v:
+            t = max(t_max_u, 0.0)
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            idx += step_u
+            if flat[idx]:
+                return t, float(-step_u), 0.0
+            t_max_u += t_delta_u
+        elif t_max_v < t_max_u:
+            t = max(t_max_v, 0.0)
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            idx += step_v
+            if flat[idx]:
+                return t, 0.0, -1.0 if step_v > 0 else 1.0
+            t_max_v += t_delta_v
+        else:
+            # Exact vertex crossing: corner touches count as hits (see cast_ray_kernel).
+            t = max(t_max_u, 0.0)
+            if t >= max_t:
+                return max_t, 0.0, 0.0
+            side_u = flat[idx + step_u]
+            side_v = flat[idx + step_v]
+            nv = -1.0 if step_v > 0 else 1.0
+            if side_u and not side_v:
+                return t, float(-step_u), 0.0
+            if side_v and not side_u:
+                return t, 0.0, nv
+            idx += step_u + step_v
+            t_max_u += t_delta_u
+            t_max_v += t_delta_v
+            if side_u or flat[idx]:
+                return t, -step_u * 0.7071067811865476, nv * 0.7071067811865476
+
+
+@njit(cache=True)
+def cast_ray_padded_kernel(padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """:func:`cast_ray_flat_kernel` taking the 2-D :func:`pad_blocked` raster."""
+    flat = padded.reshape(padded.shape[0] * padded.shape[1])
+    return cast_ray_flat_kernel(flat, padded.shape[1], padded.shape[0], u0, v0, dir_u, dir_v, max_t)
 
 
 @njit(cache=True)

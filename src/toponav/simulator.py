@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from toponav.errors import InvalidParameterError
+from toponav.raycast import pad_blocked
 from toponav.robot import RobotSpec, load_robot
 from toponav.sonar import (
     DEFAULT_NORMAL_SIGMA_CELLS,
@@ -94,7 +95,7 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 
 @njit(cache=True)
 def _step_kernel(  # noqa: PLR0917
-    occ, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise, noise_row, out
+    occ, padded, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise, noise_row, out
 ):
     """Advance ``state = [x, y, theta, path_m]`` by one step and scan; return collided."""
     res = params[_P_RES]
@@ -152,7 +153,7 @@ def _step_kernel(  # noqa: PLR0917
     state[2] = theta
     state[3] += abs(v) * dt * fraction
     ring_kernel(
-        occ, clear, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        padded, clear, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
         res, noise[noise_row], out,
     )
@@ -231,6 +232,7 @@ class Simulator:
         res = frame.resolution_m
         self._world = world
         self._occ = np.ascontiguousarray(world.occupied, dtype=bool)
+        self._padded = pad_blocked(self._occ)
         self._clear = clearance_field(self._occ)
         if self._ring.uses_incidence and self._sigma > 0:
             self._normals = surface_normals(self._occ, sigma_cells=self._sigma)
@@ -317,8 +319,8 @@ class Simulator:
         row = self._noise_row_index()  # may redraw self._noise: take the row first
         # A zero command scans at the start without moving (same kernel as every step).
         _step_kernel(
-            self._occ, self._clear, self._normals, self._geometry, self._params, self._state,
-            0.0, 0.0, self._noise, row, ranges,
+            self._occ, self._padded, self._clear, self._normals, self._geometry, self._params,
+            self._state, 0.0, 0.0, self._noise, row, ranges,
         )
         self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
@@ -360,8 +362,8 @@ class Simulator:
         ranges = np.empty(self._ring.count)
         state = self._state
         collided = _step_kernel(
-            self._occ, self._clear, self._normals, self._geometry, self._params, state,
-            float(v), float(omega), self._noise, row, ranges,
+            self._occ, self._padded, self._clear, self._normals, self._geometry, self._params,
+            state, float(v), float(omega), self._noise, row, ranges,
         )
         self._steps += 1
         if collided:

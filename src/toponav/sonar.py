@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
-from toponav.raycast import cast_ray_kernel
+from toponav.raycast import cast_ray_flat_kernel, pad_blocked
 from toponav.robot import RobotSpec
 from toponav.types import Pose
 from toponav.world.core import World
@@ -184,20 +184,25 @@ def point_clearance(clear, u, v):
 
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
-    blocked, clear, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
+    padded, clear, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
     cos_max_inc, res_m, noise_m, out_m,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
-    ``clear`` is the :func:`clearance_field` of ``blocked`` (empty space is skipped with it
-    before the exact traversal finds the hit; pass a ``(1, 1)`` array of ``-1`` to disable).
+    ``padded`` is the obstacle raster with a blocked one-cell border
+    (:func:`toponav.raycast.pad_blocked`); coordinates are those of the unpadded raster.
+    ``clear`` is the :func:`clearance_field` of the unpadded raster (empty space is skipped
+    with it before the exact traversal finds the hit; a ``(1, 1)`` array disables that).
     ``normals`` is the :func:`surface_normals` field (any other shape uses the cell faces;
     ignored when the rule is off, ``cos_max_inc <= -1``). ``noise_m`` holds one pre-drawn
     noise value per sonar (metres, already scaled). Results are metres from the body edge.
     """
     range_m = range_cells * res_m
-    rows = blocked.shape[0]
-    cols = blocked.shape[1]
+    rows = padded.shape[0] - 2
+    cols = padded.shape[1] - 2
+    flat = padded.reshape(padded.shape[0] * padded.shape[1])
+    stride = padded.shape[1]
+    n_rows_padded = padded.shape[0]
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
     use_skip = clear.shape[0] == rows and clear.shape[1] == cols
@@ -229,7 +234,9 @@ def ring_kernel(  # noqa: PLR0917
                 if t0 >= best:
                     continue
             rem = best - t0
-            t, nu, nv = cast_ray_kernel(blocked, su + t0 * du, sv + t0 * dv, du, dv, rem)
+            t, nu, nv = cast_ray_flat_kernel(
+                flat, stride, n_rows_padded, su + t0 * du, sv + t0 * dv, du, dv, rem
+            )
             if t >= rem:
                 continue
             t += t0
@@ -309,7 +316,7 @@ def cast_ring(
     res = world.frame.resolution_m
     out = np.empty(ring.count)
     ring_kernel(
-        occ, clear, normals, ring.geometry, u, v,
+        pad_blocked(occ), clear, normals, ring.geometry, u, v,
         math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
     )
