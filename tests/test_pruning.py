@@ -1,0 +1,140 @@
+"""Pruning: spurs (length, corridor half-width, repeated until stable) and unknown space."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy import ndimage
+from tests.maps_catalogue import EIGHT, check_topology, parse
+
+from toponav.frame import GridFrame
+from toponav.topology import build_graph
+from toponav.topology.chaining import chain_skeleton
+from toponav.topology.pruning import (
+    ChainGraph,
+    NearestCells,
+    path_length_cells,
+    prune_spurs,
+    prune_unknown,
+)
+
+FRAME_RES = 0.1
+
+
+def test_path_length_counts_diagonals_as_sqrt2():
+    assert path_length_cells(np.array([[0, 0]])) == 0.0
+    assert np.isclose(path_length_cells(np.array([[0, 0], [0, 1], [1, 2], [2, 3]])), 1 + 2 * 2**0.5)
+
+
+def test_nearest_cells_is_exact_euclidean():
+    mask = np.zeros((20, 20), bool)
+    mask[10, 10] = True
+    d = NearestCells(mask, border=False)(np.array([[10, 13], [14, 13], [10, 10]]))
+    assert np.allclose(d, [3.0, 5.0, 0.0])
+    edge = NearestCells(np.zeros((5, 5), bool), border=True)(np.array([[2, 2]]))
+    assert np.allclose(edge, [3.0])  # the raster's border counts as blocked
+
+
+def _spur_tree() -> np.ndarray:
+    skel = np.zeros((8, 32), bool)
+    skel[5, 1:31] = True  # main line
+    skel[2:5, 15] = True  # a branch up to a fork
+    skel[1, 14] = skel[1, 16] = True  # the fork's two one-pixel spurs
+    return skel
+
+
+def test_spurs_are_pruned_repeatedly_until_stable():
+    skel = _spur_tree()
+    g = ChainGraph.from_chains(chain_skeleton(skel))
+    assert len(g.edges) == 5
+    removed = prune_spurs(g, np.zeros_like(skel), prune_length_cells=4.0, spur_clearance_ratio=0.0)
+    # Round 1 removes the fork's spurs, round 2 the branch that became a spur.
+    assert removed == 3
+    assert len(g.edges) == 1
+    ((a, b, path),) = g.edges.values()
+    assert {g.node_rc[a], g.node_rc[b]} == {(5, 1), (5, 30)}
+    assert len(path) == 30  # the two halves of the main line were merged into one chain
+
+
+def test_long_branch_is_kept():
+    skel = _spur_tree()
+    g = ChainGraph.from_chains(chain_skeleton(skel))
+    prune_spurs(g, np.zeros_like(skel), prune_length_cells=0.5, spur_clearance_ratio=0.0)
+    assert len(g.edges) == 5
+
+
+def test_spur_shorter_than_the_corridor_half_width_is_pruned():
+    free = parse("""
+        ##############################
+        #............................#
+        #............................#
+        #............................#
+        #............................#
+        #............................#
+        #............................#
+        #............................#
+        ##############.###############
+        ##############################""")
+    raw = build_graph(free, GridFrame(free.shape, FRAME_RES), prune_length_m=0.0,
+                      spur_clearance_ratio=0.0)
+    pruned = build_graph(free, GridFrame(free.shape, FRAME_RES), prune_length_m=0.0)
+    assert pruned.n_nodes < raw.n_nodes
+    assert sum(1 for _, k in pruned.graph.nodes(data="kind") if k == "junction") == 0
+
+
+def test_tips_are_cut_back_from_unknown_space():
+    free = np.zeros((9, 60), bool)
+    free[2:7, 1:59] = True
+    unknown = np.zeros_like(free)
+    unknown[:, 45:] = True
+    frame = GridFrame(free.shape, FRAME_RES)
+    topo = build_graph(free & ~unknown, frame, unknown=unknown, unknown_margin_m=0.5)
+    d = NearestCells(unknown, border=False)
+    for _, a in topo.graph.nodes(data=True):
+        assert d(np.array([[a["row"], a["col"]]]))[0] >= 5.0 - 1e-9
+    plain = build_graph(free & ~unknown, frame)
+    nearest = min(d(np.array([[a["row"], a["col"]]]))[0] for _, a in plain.graph.nodes(data=True))
+    assert nearest < 5.0  # without the unknown mask the tip runs up to the unexplored edge
+
+
+def test_unknown_pruning_keeps_a_component_alive():
+    free = np.zeros((7, 12), bool)
+    free[2:5, 2:10] = True
+    unknown = ~free
+    frame = GridFrame(free.shape, FRAME_RES)
+    topo = build_graph(free, frame, unknown=unknown, unknown_margin_m=5.0)
+    assert topo.n_nodes == 1  # the whole chain is near unknown: its farthest pixel stays
+    assert nx.number_connected_components(topo.graph) == 1
+
+
+def test_prune_unknown_without_unknown_cells_changes_nothing():
+    skel = _spur_tree()
+    g = ChainGraph.from_chains(chain_skeleton(skel))
+    assert prune_unknown(g, np.zeros_like(skel), margin_cells=3.0) == 0
+    assert len(g.edges) == 5
+
+
+@settings(max_examples=80, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(4, 30), st.integers(4, 30)), elements=st.booleans()),
+       st.integers(0, 2))
+def test_each_large_enough_component_is_exactly_one_graph_component(free, smooth):
+    if smooth:
+        free = ndimage.binary_opening(free, iterations=1) | (free & (smooth == 2))
+    frame = GridFrame(free.shape, FRAME_RES)
+    topo = build_graph(free, frame, prune_length_m=0.5, min_component_m2=0.05)
+    check_topology(topo, free)
+    labels, _ = ndimage.label(free, structure=EIGHT)
+    sizes = np.bincount(labels.ravel())[1:]
+    assert nx.number_connected_components(topo.graph) == int((sizes >= 5).sum())
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(4, 24), st.integers(4, 24)), elements=st.booleans()),
+       arrays(np.bool_, st.tuples(st.just(24), st.just(24)), elements=st.booleans()))
+def test_random_unknown_masks_keep_components_and_free_segments(free, unknown_big):
+    unknown = unknown_big[: free.shape[0], : free.shape[1]] & ~free
+    topo = build_graph(free, GridFrame(free.shape, FRAME_RES), unknown=unknown)
+    check_topology(topo, free)
