@@ -10,7 +10,7 @@ import pytest
 from toponav.errors import InvalidParameterError, StartPoseError
 from toponav.frame import GridFrame
 from toponav.robot import load_robot
-from toponav.simulator import Simulator
+from toponav.simulator import Simulator, clearance_field
 from toponav.types import Command, Pose
 from toponav.world import arena_names, load_world
 from toponav.world.core import World
@@ -267,3 +267,17 @@ def test_replace_world_closes_a_door():
     other = World("other", occ, GridFrame(occ.shape, 0.02))
     with pytest.raises(InvalidParameterError, match="same frame"):
         sim.replace_world(other)
+
+
+def test_clearance_field_is_a_lower_bound():
+    rng = np.random.default_rng(3)
+    occ = rng.random((30, 30)) < 0.1
+    clear = clearance_field(occ)
+    rows, cols = np.nonzero(occ)
+    for r, c in zip(*np.nonzero(~occ), strict=True):
+        # Exact distance from the cell centre to the nearest occupied square or border.
+        du = np.maximum(np.abs(cols + 0.5 - (c + 0.5)) - 0.5, 0)
+        dv = np.maximum(np.abs(rows + 0.5 - (r + 0.5)) - 0.5, 0)
+        border = min(r + 0.5, c + 0.5, 30 - r - 0.5, 30 - c - 0.5)
+        exact = min(np.hypot(du, dv).min(), border)
+        assert clear[r, c] <= exact + 1e-12

@@ -12,15 +12,9 @@ from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
-from toponav.raycast import first_hit_distance, pad_blocked
+from toponav.raycast import first_hit_distance
 from toponav.robot import load_robot
-from toponav.sonar import (
-    SonarRing,
-    cast_ring,
-    clearance_field,
-    ring_kernel,
-    surface_normals,
-)
+from toponav.sonar import cast_ring, surface_normals
 from toponav.types import Pose
 from toponav.world.core import World
 
@@ -145,20 +139,6 @@ def test_surface_normals_point_out_of_walls():
         surface_normals(occ, sigma_cells=0)
 
 
-def test_clearance_field_is_a_lower_bound():
-    rng = np.random.default_rng(3)
-    occ = rng.random((30, 30)) < 0.1
-    clear = clearance_field(occ)
-    rows, cols = np.nonzero(occ)
-    for r, c in zip(*np.nonzero(~occ), strict=True):
-        # Exact distance from the cell centre to the nearest occupied square or border.
-        du = np.maximum(np.abs(cols + 0.5 - (c + 0.5)) - 0.5, 0)
-        dv = np.maximum(np.abs(rows + 0.5 - (r + 0.5)) - 0.5, 0)
-        border = min(r + 0.5, c + 0.5, 30 - r - 0.5, 30 - c - 0.5)
-        exact = min(np.hypot(du, dv).min(), border)
-        assert clear[r, c] <= exact + 1e-12
-
-
 def test_pose_must_be_finite():
     with pytest.raises(InvalidParameterError, match="pose"):
         cast_ring(_world(_box()), Pose(math.nan, 0.5, 0.0), _robot())
@@ -194,20 +174,3 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
             for o in spec.ray_offsets_rad()
         )
         assert ranges[k] == pytest.approx(best * RES, abs=1e-9)
-
-
-@settings(max_examples=60, deadline=None)
-@given(occ=worlds, u=st.floats(3.0, 37.0), v=st.floats(3.0, 37.0), theta=st.floats(-4.0, 4.0))
-def test_empty_space_skipping_changes_nothing(occ, u, v, theta):
-    """The clearance-field skip is exact: same ranges as the plain traversal (rule on)."""
-    ring = SonarRing.from_robot(_robot())
-    normals = surface_normals(occ)
-    noise = np.zeros(ring.count)
-    args = (ring.geometry, u, v, math.cos(theta), math.sin(theta), 2.85, 15.0,
-            ring.cos_max_incidence, RES, noise)
-    fast = np.empty(ring.count)
-    slow = np.empty(ring.count)
-    padded = pad_blocked(occ)
-    ring_kernel(padded, clearance_field(occ), normals, *args, fast)
-    ring_kernel(padded, -np.ones((1, 1)), normals, *args, slow)
-    np.testing.assert_allclose(fast, slow, atol=1e-9, rtol=0)

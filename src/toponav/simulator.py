@@ -32,23 +32,20 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
+from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.raycast import pad_blocked
 from toponav.robot import RobotSpec, load_robot
-from toponav.sonar import (
-    DEFAULT_NORMAL_SIGMA_CELLS,
-    SonarRing,
-    clearance_field,
-    ring_kernel,
-    surface_normals,
-)
+from toponav.sonar import DEFAULT_NORMAL_SIGMA_CELLS, SonarRing, ring_kernel, surface_normals
 from toponav.types import Command, Observation, Pose
 from toponav.world.core import World
 from toponav.world.reachability import sample_start_pose, validate_start
 
 __all__ = ["Simulator", "clearance_field"]
 
+_HALF_DIAGONAL = math.sqrt(0.5)
 _SUBSTEP_CELLS = 0.25
 _CONTACT_MARGIN_CELLS = 1e-9
 _BISECTIONS = 30
@@ -57,6 +54,27 @@ _NOISE_BLOCK = 512
 # Layout of the parameter vector handed to the step kernel.
 _P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
 _P_RANGE, _P_COSINC = 9, 10
+
+
+def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Lower bound (cells) of the distance from each cell centre to any occupied square.
+
+    Euclidean distance transform of the free cells (outside the raster counts as occupied)
+    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
+    Being 1-Lipschitz, ``field[cell(p)] - |p - centre(p)|`` bounds the clearance of any
+    point ``p``: the collision test accepts far-from-wall positions with one look-up.
+
+    Parameters
+    ----------
+    occupied : ndarray of bool, shape (rows, cols)
+
+    Returns
+    -------
+    ndarray of float64, shape (rows, cols)
+    """
+    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
+    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
+    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
 
 
 @njit(cache=True)
@@ -153,7 +171,7 @@ def _step_kernel(  # noqa: PLR0917
     state[2] = theta
     state[3] += abs(v) * dt * fraction
     ring_kernel(
-        padded, clear, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        padded, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
         res, noise[noise_row], out,
     )

@@ -42,18 +42,12 @@ __all__ = [
     "DEFAULT_NORMAL_SIGMA_CELLS",
     "SonarRing",
     "cast_ring",
-    "clearance_field",
-    "point_clearance",
     "ring_kernel",
     "surface_normals",
 ]
 
 #: Smoothing (cells) of the occupancy raster whose gradient gives the surface normals.
 DEFAULT_NORMAL_SIGMA_CELLS = 1.5
-
-_HALF_DIAGONAL = math.sqrt(0.5)
-# Safety margin (cells) on the clearance bound so a skip never lands on a cell boundary.
-_SKIP_SLACK = 1e-6
 
 
 def surface_normals(
@@ -150,49 +144,15 @@ class SonarRing:
         return self.cos_max_incidence > -1.5
 
 
-def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Lower bound (cells) of the distance from each cell centre to any occupied square.
-
-    Euclidean distance transform of the free cells (outside the raster counts as occupied)
-    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
-    Being 1-Lipschitz, ``field[cell(p)] - |p - centre(p)|`` bounds the clearance of any
-    point ``p``: the ray cast skips empty space with it and the simulator's collision test
-    accepts far-from-wall positions with one look-up.
-
-    Parameters
-    ----------
-    occupied : ndarray of bool, shape (rows, cols)
-
-    Returns
-    -------
-    ndarray of float64, shape (rows, cols)
-    """
-    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
-    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
-    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
-
-
-@njit(cache=True, inline="always")
-def point_clearance(clear, u, v):
-    """Lower bound (cells) of the distance from image point ``(u, v)`` to any blocked cell."""
-    col = math.floor(u)
-    row = math.floor(v)
-    if row < 0 or col < 0 or row >= clear.shape[0] or col >= clear.shape[1]:
-        return -1.0
-    return clear[row, col] - math.hypot(u - col - 0.5, v - row - 0.5)
-
-
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
-    padded, clear, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
+    padded, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
     cos_max_inc, res_m, noise_m, out_m,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
     ``padded`` is the obstacle raster with a blocked one-cell border
     (:func:`toponav.raycast.pad_blocked`); coordinates are those of the unpadded raster.
-    ``clear`` is the :func:`clearance_field` of the unpadded raster (empty space is skipped
-    with it before the exact traversal finds the hit; a ``(1, 1)`` array disables that).
     ``normals`` is the :func:`surface_normals` field (any other shape uses the cell faces;
     ignored when the rule is off, ``cos_max_inc <= -1``). ``noise_m`` holds one pre-drawn
     noise value per sonar (metres, already scaled). Results are metres from the body edge.
@@ -205,41 +165,23 @@ def ring_kernel(  # noqa: PLR0917
     n_rows_padded = padded.shape[0]
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
-    use_skip = clear.shape[0] == rows and clear.shape[1] == cols
     for k in range(geometry.shape[0]):
         # World heading (cos, sin) -> image direction (cos, -sin).
         mx = geometry[k, 0, 0] * cos_th - geometry[k, 0, 1] * sin_th
         my = geometry[k, 0, 0] * sin_th + geometry[k, 0, 1] * cos_th
         su = u_c + body_cells * mx
         sv = v_c - body_cells * my
-        skip0 = point_clearance(clear, su, sv) - _SKIP_SLACK if use_skip else -1.0
-        if skip0 >= range_cells:
-            out_m[k] = range_m  # nothing within range of this sensor at all
-            continue
         best = range_cells
         for j in range(1, geometry.shape[1]):
             dx = geometry[k, j, 0] * cos_th - geometry[k, j, 1] * sin_th
             dy = geometry[k, j, 0] * sin_th + geometry[k, j, 1] * cos_th
             du = dx
             dv = -dy
-            # Skip empty space (sphere tracing on the clearance bound), then traverse.
-            t0 = 0.0
-            if skip0 > 1.0:
-                t0 = skip0
-                while t0 < best:
-                    gap = point_clearance(clear, su + t0 * du, sv + t0 * dv) - _SKIP_SLACK
-                    if gap < 1.0:
-                        break
-                    t0 += gap
-                if t0 >= best:
-                    continue
-            rem = best - t0
-            t, nu, nv = cast_ray_flat_kernel(
-                flat, stride, n_rows_padded, su + t0 * du, sv + t0 * dv, du, dv, rem
-            )
-            if t >= rem:
+            # Exact traversal, bounded by the best echo so far (sphere-tracing jumps on a
+            # distance field were tried and measured slower in the paper's cramped arenas).
+            t, nu, nv = cast_ray_flat_kernel(flat, stride, n_rows_padded, su, sv, du, dv, best)
+            if t >= best:
                 continue
-            t += t0
             if use_rule and t > 0.0:
                 if use_field:
                     # Normal at the free cell just in front of the hit face.
@@ -268,7 +210,6 @@ def cast_ring(
     *,
     rng: np.random.Generator | int | None = None,
     normals: NDArray[np.float32] | None = None,
-    clear: NDArray[np.float64] | None = None,
     sigma_cells: float = DEFAULT_NORMAL_SIGMA_CELLS,
 ) -> NDArray[np.float64]:
     """One sonar scan of ``robot`` at ``pose`` in ``world`` (metres from the body edge).
@@ -285,8 +226,6 @@ def cast_ring(
         Noise source; ``None`` gives noise-free ranges, an int seeds a generator.
     normals : ndarray, optional
         A precomputed :func:`surface_normals` field (recomputed otherwise when the rule is on).
-    clear : ndarray, optional
-        A precomputed :func:`clearance_field` (recomputed otherwise).
     sigma_cells : float
         Smoothing for the normals; ``0`` uses the raw cell faces.
 
@@ -310,13 +249,11 @@ def cast_ring(
     else:
         noise = np.random.default_rng(rng).standard_normal(ring.count) * ring.noise_std_m
     occ = np.ascontiguousarray(world.occupied)
-    if clear is None:
-        clear = clearance_field(occ)
     u, v = (float(a) for a in world.frame.world_to_image(pose.x_m, pose.y_m))
     res = world.frame.resolution_m
     out = np.empty(ring.count)
     ring_kernel(
-        pad_blocked(occ), clear, normals, ring.geometry, u, v,
+        pad_blocked(occ), normals, ring.geometry, u, v,
         math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
     )
