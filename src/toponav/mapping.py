@@ -153,19 +153,19 @@ class InverseSonarModel:
 
 
 @njit(cache=True, inline="always")
-def _clip_half_plane(pu_lo, pu_hi, nu, nv, pv, m):  # noqa: PLR0917
+def _clip_half_plane(pu_lo, pu_hi, nu, inv_nu, nv, pv, m):  # noqa: PLR0917
     """Clip the interval [pu_lo, pu_hi] of a row at offset pv to nu * pu + nv * pv >= -m."""
     if nu > 1e-12:
-        return max(pu_lo, (-m - nv * pv) / nu), pu_hi
+        return max(pu_lo, (-m - nv * pv) * inv_nu), pu_hi
     if nu < -1e-12:
-        return pu_lo, min(pu_hi, (-m - nv * pv) / nu)
+        return pu_lo, min(pu_hi, (-m - nv * pv) * inv_nu)
     if nv * pv < -m:
         return 1.0, 0.0  # the whole row lies outside
     return pu_lo, pu_hi
 
 
 @njit(cache=True, error_model="numpy")
-def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
+def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
     """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``)."""
     rows, cols = lo.shape
     res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
@@ -174,7 +174,7 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
     stop_known = p[14] != 0.0
     sigma_fraction = p[15]
     floor_maxr = p[16]
-    n = mount_rad.shape[0]
+    n = mounts.shape[0]
     for k in range(n):
         d = ranges_m[k]
         if not (d >= 0.0) or math.isinf(d):  # also catches NaN
@@ -195,10 +195,16 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
     sin_h = math.sin(half_ap)
     inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
     m = 0.5
+    flat = lo.reshape(rows * cols)
+    side_max = 2 * (math.ceil(range_c + band_c + m) + 2) + 1
+    buf_idx = np.empty(side_max * side_max, dtype=np.int64)
+    buf_d2 = np.empty(side_max * side_max, dtype=np.float64)
+    cos_t = math.cos(theta_rad)
+    sin_t = math.sin(theta_rad)
     for k in range(n):
-        phi = theta_rad + mount_rad[k]
-        du = math.cos(phi)
-        dv = -math.sin(phi)
+        # sonar axis in image coordinates: world heading (cos, sin) -> (du, dv) = (cos, -sin)
+        du = cos_t * mounts[k, 0] - sin_t * mounts[k, 1]
+        dv = -(sin_t * mounts[k, 0] + cos_t * mounts[k, 1])
         su = uc + body_c * du
         sv = vc + body_c * dv
         d = ranges_m[k]
@@ -221,65 +227,94 @@ def _update_kernel(lo, counts, p, mount_rad, ranges_m, x_m, y_m, theta_rad):  # 
         # strip less than a cell wide between neighbouring cones that no cone ever covers.
         bu = -dv
         bv = du
-        # Rows: the four corners of that trapezoid, cut at t = reach.
-        s_near = m * (1.0 - sin_h) / cos_h
-        s_far = (reach * sin_h + m) / cos_h
-        vmin = min(sv - m * dv - s_near * abs(bv), sv + reach * dv - s_far * abs(bv))
-        vmax = max(sv - m * dv + s_near * abs(bv), sv + reach * dv + s_far * abs(bv))
-        vmin = max(vmin, sv - reach)
-        vmax = min(vmax, sv + reach)
-        r0 = max(math.floor(vmin - 0.5), 0)
-        r1 = min(math.ceil(vmax - 0.5), rows - 1)
-        reach2 = reach * reach
-        free2 = free_end * free_end
-        # unit inward normals of the two edges, and of the back line t = -m
-        n1u = sin_h * du - cos_h * bu
+        n1u = sin_h * du - cos_h * bu  # unit inward normals of the two edges
         n1v = sin_h * dv - cos_h * bv
         n2u = sin_h * du + cos_h * bu
         n2v = sin_h * dv + cos_h * bv
-        # Phase 0 (max-range readings only, when stop_at_known): find the nearest cell of the
-        # cone the grid already holds occupied; phase 1 clears only up to it.
-        first_phase = 0 if (stop_known and not echo and counts[1] + n_occ > 0) else 1
-        for phase in range(first_phase, 2):
-            for r in range(r0, r1 + 1):
-                pv = r + 0.5 - sv
-                rest2 = reach2 - pv * pv
-                if rest2 <= 0.0:
+        # Walk the cone in lines across its axis's main direction (rows for a cone that
+        # points sideways, columns for one that points up or down): fewer, longer lines.
+        # "o" is the line (outer) coordinate, "i" the one along a line; flat = o * so_ + i * si_.
+        if abs(du) >= abs(dv):
+            s_i, s_o, d_i, d_o, b_i, b_o = su, sv, du, dv, bu, bv
+            a_i, a_o, c_i, c_o = n1u, n1v, n2u, n2v
+            n_o, n_i, st_o, st_i = rows, cols, cols, 1
+        else:
+            s_i, s_o, d_i, d_o, b_i, b_o = sv, su, dv, du, bv, bu
+            a_i, a_o, c_i, c_o = n1v, n1u, n2v, n2u
+            n_o, n_i, st_o, st_i = cols, rows, 1, cols
+        # Lines: the four corners of that trapezoid, cut at t = reach.
+        s_near = m * (1.0 - sin_h) / cos_h
+        s_far = (reach * sin_h + m) / cos_h
+        omin = min(s_o - m * d_o - s_near * abs(b_o), s_o + reach * d_o - s_far * abs(b_o))
+        omax = max(s_o - m * d_o + s_near * abs(b_o), s_o + reach * d_o + s_far * abs(b_o))
+        o0 = max(math.floor(max(omin, s_o - reach) - 0.5), 0)
+        o1 = min(math.ceil(min(omax, s_o + reach) - 0.5), n_o - 1)
+        reach2 = reach * reach
+        free2 = free_end * free_end
+        inv_a = 1.0 / a_i if abs(a_i) > 1e-12 else 0.0
+        inv_c = 1.0 / c_i if abs(c_i) > 1e-12 else 0.0
+        inv_d = 1.0 / d_i if abs(d_i) > 1e-12 else 0.0
+        # A max-range reading under stop_known first gathers its cells (flat index and
+        # squared distance) and the distance of the nearest one already held occupied, then
+        # clears the gathered cells nearer than that; every other cone updates in one pass.
+        gather = stop_known and not echo and counts[1] + n_occ > 0
+        n_buf = 0
+        for o in range(o0, o1 + 1):
+            po = o + 0.5 - s_o
+            po2 = po * po
+            rest2 = reach2 - po2
+            if rest2 <= 0.0:
+                continue
+            # The line meets the cone in one interval of pi (cell-centre offset from the
+            # apex along the line): the disc, then each half-plane n_i * pi + n_o * po >= -m.
+            half = math.sqrt(rest2)
+            lo_i, hi_i = _clip_half_plane(-half, half, a_i, inv_a, a_o, po, m)
+            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, c_i, inv_c, c_o, po, m)
+            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, d_i, inv_d, d_o, po, m)
+            if lo_i > hi_i:
+                continue
+            i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
+            i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
+            base = o * st_o
+            if gather:
+                for i in range(i0, i1 + 1):
+                    pi = i + 0.5 - s_i
+                    dist2 = pi * pi + po2
+                    idx = base + i * st_i
+                    if flat[idx] > occ_thr:
+                        free2 = min(free2, dist2)
+                    buf_idx[n_buf] = idx
+                    buf_d2[n_buf] = dist2
+                    n_buf += 1
+                continue
+            side_o = po * b_o
+            for i in range(i0, i1 + 1):
+                pi = i + 0.5 - s_i
+                dist2 = pi * pi + po2
+                idx = base + i * st_i
+                old = flat[idx]
+                if dist2 < free2:
+                    # Bayes rule in log-odds, clamped; never lowers a cell below its floor
+                    new = old if old <= floor else max(old + l_clear, floor)
+                elif echo:
+                    # s / dist = sin(angle off the axis); Gaussian weight in that angle
+                    side = pi * b_i + side_o
+                    w = math.exp(-0.5 * side * side * inv_sig2 / dist2)
+                    new = min(old + l_occ * w, lo_max)
+                else:
                     continue
-                # The row meets the cone in one interval of pu (column-centre offset from the
-                # apex): the disc, then each half-plane nu * pu + nv * pv >= -m.
-                half = math.sqrt(rest2)
-                pu_lo, pu_hi = _clip_half_plane(-half, half, n1u, n1v, pv, m)
-                pu_lo, pu_hi = _clip_half_plane(pu_lo, pu_hi, n2u, n2v, pv, m)
-                pu_lo, pu_hi = _clip_half_plane(pu_lo, pu_hi, du, dv, pv, m)
-                if pu_lo > pu_hi:
-                    continue
-                c0 = max(math.ceil(pu_lo + su - 0.5), 0)
-                c1 = min(math.floor(pu_hi + su - 0.5), cols - 1)
-                if phase == 0:
-                    for c in range(c0, c1 + 1):
-                        if lo[r, c] > occ_thr:
-                            pu = c + 0.5 - su
-                            free2 = min(free2, pu * pu + pv * pv)
-                    continue
-                pv2 = pv * pv
-                for c in range(c0, c1 + 1):
-                    pu = c + 0.5 - su
-                    old = lo[r, c]
-                    # the same sum as in phase 0, so a stopping cell is never cleared itself
-                    if pu * pu + pv2 < free2:
-                        # Bayes rule in log-odds, clamped; never raises a cell below its floor
-                        new = old if old <= floor else max(old + l_clear, floor)
-                    elif echo:
-                        # s / dist = sin(angle off the axis); Gaussian weight in that angle
-                        side = pu * bu + pv * bv
-                        w = math.exp(-0.5 * side * side * inv_sig2 / (pu * pu + pv2))
-                        new = min(old + l_occ * w, lo_max)
-                    else:
-                        continue
-                    lo[r, c] = new
-                    n_free += int(new < free_thr) - int(old < free_thr)
-                    n_occ += int(new > occ_thr) - int(old > occ_thr)
+                flat[idx] = new
+                n_free += int(new < free_thr) - int(old < free_thr)
+                n_occ += int(new > occ_thr) - int(old > occ_thr)
+        for j in range(n_buf):
+            # the same squared distance as in the gather, so a stopping cell is never cleared
+            if buf_d2[j] < free2:
+                idx = buf_idx[j]
+                old = flat[idx]
+                new = old if old <= floor else max(old + l_clear, floor)
+                flat[idx] = new
+                n_free += int(new < free_thr) - int(old < free_thr)
+                n_occ += int(new > occ_thr) - int(old > occ_thr)
     # The body stands here: every cell whose centre lies under it is free for certain.
     body2 = body_c * body_c
     r0 = max(math.floor(vc - body_c), 0)
@@ -372,8 +407,11 @@ class OccupancyGrid:
         self._lo = np.zeros(frame.shape, dtype=np.float64)
         self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
         self._params = _pack(frame, robot, model)
-        self._mount_rad = np.ascontiguousarray(robot.sonar.angles_rad(), dtype=np.float64)
+        angles = robot.sonar.angles_rad()
+        # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
+        self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
         self._n_sonars = robot.sonar.count
+        self._ranges_shape = (robot.sonar.count,)
         self.scans = 0
 
     # -- construction helpers -------------------------------------------------------------
@@ -478,14 +516,10 @@ class OccupancyGrid:
             When the robot centre lies outside the map.
         """
         ranges = ranges_m
-        if not (
-            isinstance(ranges, np.ndarray)
-            and ranges.dtype == np.float64
-            and ranges.ndim == 1
-            and ranges.flags.c_contiguous
-        ):
-            ranges = np.ascontiguousarray(ranges, dtype=np.float64)
-        if ranges.shape != (self._n_sonars,):
+        # the common case (the simulator's float64 vector) costs two attribute checks
+        if type(ranges) is not np.ndarray or ranges.dtype != np.float64:
+            ranges = np.asarray(ranges, dtype=np.float64)
+        if ranges.shape != self._ranges_shape:
             raise InvalidParameterError(
                 f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
             )
@@ -493,7 +527,7 @@ class OccupancyGrid:
             self._lo,
             self._counts,
             self._params,
-            self._mount_rad,
+            self._mounts,
             ranges,
             float(pose.x_m),
             float(pose.y_m),
