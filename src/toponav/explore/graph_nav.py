@@ -246,15 +246,19 @@ def fallback_targets(
     covered: NDArray[np.bool_],
     frame: GridFrame,
     *,
+    free: NDArray[np.bool_],
     sense_radius_m: float,
     min_cells: int,
+    tries_per_piece: int = 8,
 ) -> list[tuple[tuple[float, float], int]]:
     """Targets for frontier pieces that no goal node covers.
 
     Each 8-connected piece of frontier cells outside ``covered`` (the discs of the goal nodes)
     with at least ``min_cells`` cells gets one target: the configuration-free cell nearest to
-    the piece's cell closest to configuration space, if that distance is within
-    ``sense_radius_m`` (otherwise no place the robot can stand sees it).
+    one of its cells, for the piece cell closest to configuration space that is within
+    ``sense_radius_m`` of it *and in sight* of it (the straight line runs through known free
+    cells, so a sonar there can see it; a frontier on the far side of a wall is no target).
+    Up to ``tries_per_piece`` cells per piece are tried, nearest first.
 
     Returns
     -------
@@ -265,16 +269,39 @@ def fallback_targets(
     if not rest.any() or not config_free.any():
         return []
     labels, count = ndimage.label(rest, structure=_EIGHT)
-    dist, (ir, ic) = ndimage.distance_transform_edt(~config_free, return_indices=True)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
-    best = ndimage.minimum_position(dist, labels=labels, index=np.arange(1, count + 1))
+    dist, (ir, ic) = ndimage.distance_transform_edt(~config_free, return_indices=True)
     limit_cells = sense_radius_m / frame.resolution_m
+    rows, cols = np.nonzero(rest & (dist <= limit_cells))
+    lab = labels[rows, cols]
+    keep = sizes[lab] >= min_cells
+    rows, cols, lab = rows[keep], cols[keep], lab[keep]
+    order = np.lexsort((dist[rows, cols], lab))
+    blocked = ~free
     targets = []
-    for k, (r, c) in enumerate(best, start=1):
-        if sizes[k] < min_cells or dist[r, c] > limit_cells:
+    tried = 0
+    done_label = 0
+    prev = 0
+    for i in order.tolist():
+        k = int(lab[i])
+        if k != prev:
+            prev, tried = k, 0
+        if k == done_label or tried >= tries_per_piece:
             continue
-        x, y = frame.cell_to_world(ir[r, c], ic[r, c])
+        tried += 1
+        r, c = int(rows[i]), int(cols[i])
+        tr, tc = int(ir[r, c]), int(ic[r, c])
+        # Sight line from the target cell centre to just short of the frontier cell.
+        du, dv = c - tc, r - tr
+        length = math.hypot(du, dv)
+        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
+        if not segment_is_clear(
+            blocked, tc + 0.5, tr + 0.5, tc + 0.5 + du * shrink, tr + 0.5 + dv * shrink
+        ):
+            continue
+        x, y = frame.cell_to_world(tr, tc)
         targets.append(((float(x), float(y)), int(sizes[k])))
+        done_label = k
     targets.sort(key=lambda t: -t[1])
     return targets
 

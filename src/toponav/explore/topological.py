@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
@@ -46,6 +47,104 @@ from toponav.raycast import segment_is_clear
 from toponav.robot import RobotSpec
 from toponav.types import Command, Observation
 from toponav.world.reachability import body_footprint, configuration_free
+
+
+@njit(cache=True)
+def _mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
+    """Mark the cell of every sonar echo in ``echo``; clear the cells under the body.
+
+    The occupancy grid can clear a wall that sonars graze (a ray beyond the incidence limit
+    returns max range and "clears" through the wall, design.md section 5). An echo, on the
+    other hand, is only returned by a surface facing the sonar, so the cell one cell behind
+    the echo distance along the sonar axis is kept as an obstacle for planning, until the
+    robot's own body covers it (then it cannot be one). Only echoes nearer than ``range_m``
+    are marked: a cone is 15 degrees wide, so a far echo from a corner beside the axis would
+    land a cell or two off the surface, into a doorway.
+    """
+    rows, cols = echo.shape
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    for k in range(ranges.shape[0]):
+        d = ranges[k]
+        if d >= range_m:  # no echo, or farther than the marking range
+            continue
+        mx = cos_a[k] * ct - sin_a[k] * st
+        my = cos_a[k] * st + sin_a[k] * ct
+        # One cell past the echo distance: the nearest ray of a cone meets an oblique wall
+        # before the axis does, so the axis point at the echo distance lies up to ~1 cell in
+        # front of the surface (at 15 cm and the 30-degree incidence limit of a cone edge).
+        t = body_cells + d / res_m + 1.0
+        c = math.floor(u + t * mx)
+        r = math.floor(v - t * my)
+        if 0 <= r < rows and 0 <= c < cols:
+            echo[r, c] = True
+    b2 = body_cells * body_cells
+    for r in range(
+        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
+    ):
+        for c in range(
+            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
+        ):
+            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
+                echo[r, c] = False
+
+
+@njit(cache=True)
+def _expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, dt, limit):  # noqa: PLR0917  # pragma: no cover
+    """Exposure bookkeeping of :meth:`TopologicalExplorer._expose` on a window.
+
+    Returns the number of cells newly given up.
+    """
+    rows, cols = lo.shape
+    r0 = math.floor(v)
+    c0 = math.floor(u)
+    k = 0
+    for i in range(dr.shape[0]):
+        k = max(k, abs(dr[i]), abs(dc[i]))
+    k += 2
+    top = max(r0 - k, 0)
+    left = max(c0 - k, 0)
+    h = min(r0 + k + 1, rows) - top
+    w = min(c0 + k + 1, cols) - left
+    # Sight blockers: anything not known free, and echo cells grown by one (no gaps).
+    blocked = np.zeros((h, w), dtype=np.bool_)
+    for i in range(h):
+        for j in range(w):
+            if lo[top + i, left + j] >= free_thr:
+                blocked[i, j] = True
+            if echo[top + i, left + j]:
+                for a in range(max(i - 1, 0), min(i + 2, h)):
+                    for b in range(max(j - 1, 0), min(j + 2, w)):
+                        blocked[a, b] = True
+    added = 0
+    for i in range(dr.shape[0]):
+        r = r0 + dr[i]
+        c = c0 + dc[i]
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c]:
+            continue
+        val = lo[r, c]
+        if val < free_thr or val > occ_thr:
+            continue
+        next_to_free = False
+        for a in range(r - 1, r + 2):
+            for b in range(c - 1, c + 2):
+                if lo[a, b] < free_thr and not echo[a, b]:
+                    next_to_free = True
+        if not next_to_free:
+            continue
+        du = c + 0.5 - u
+        dv = r + 0.5 - v
+        length = math.sqrt(du * du + dv * dv)
+        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
+        if not segment_is_clear(
+            blocked, u - left, v - top, u - left + du * shrink, v - top + dv * shrink
+        ):
+            continue
+        exposure[r, c] += dt
+        if exposure[r, c] >= limit:
+            ignored[r, c] = True
+            added += 1
+    return added
 
 
 @dataclass(frozen=True)
@@ -75,6 +174,13 @@ class TopologicalParams:
     min_goal_cells : int
         Fewest frontier cells in that disc for a goal node (and in a frontier piece for a
         fallback goal).
+    fallback_radius_fraction : float
+        A fallback goal is a configuration-space cell within this fraction of (sonar range
+        + body radius) of, and in sight of, a frontier piece no goal node covers; smaller than
+        ``give_up_radius_fraction`` so that a robot standing there exposes the piece.
+    echo_mark_range_m : float
+        Echoes nearer than this (from the body edge) are kept as planning obstacles even where
+        the grid later clears the cell (specular clearing of grazed walls).
     min_frontier_piece_cells : int
         Frontier pieces (8-connected) smaller than this are ignored: unresolved specks on
         wall surfaces, not unexplored space.
@@ -86,6 +192,9 @@ class TopologicalParams:
     give_up_exposure_s : float
         A frontier cell still unknown after this much time (simulated seconds, summed over
         visits) close to the robot is given up.
+    max_goal_visits : int
+        Frontier cells still near a goal after the robot reached it this many times are
+        given up.
     give_up_radius_fraction : float
         "Close": within this fraction of (sonar range + body radius) of the robot centre.
     recheck_period_s : float
@@ -107,16 +216,19 @@ class TopologicalParams:
     growth_min_cells: int | None = None
     growth_min_fraction: float = 0.25
     growth_sample_s: float = 0.25
-    clearance_margin_m: float = 0.008
+    clearance_margin_m: float = 0.003
     goal_radius_m: float | None = None
     goal_radius_fraction: float = 0.85
     min_goal_cells: int = 5
     min_frontier_piece_cells: int = 5
+    echo_mark_range_m: float = 0.06
+    fallback_radius_fraction: float = 0.7
     unknown_bonus_m: float = 0.05
     join_candidates: int = 6
     give_up_exposure_s: float = 1.0
     give_up_radius_fraction: float = 0.85
-    recheck_period_s: float = 0.5
+    max_goal_visits: int = 3
+    recheck_period_s: float = 0.25
     replan_burst: int = 4
     stuck_timeout_s: float = 180.0
     follow: FollowParams = field(default_factory=FollowParams)
@@ -134,11 +246,16 @@ class TopologicalParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidParameterError(f"{name} must be > 0 seconds, got {value!r}")
-        for name in ("growth_min_fraction", "goal_radius_fraction", "give_up_radius_fraction"):
+        for name in (
+            "growth_min_fraction",
+            "goal_radius_fraction",
+            "give_up_radius_fraction",
+            "fallback_radius_fraction",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 < value <= 1):
                 raise InvalidParameterError(f"{name} must be in (0, 1], got {value!r}")
-        for name in ("clearance_margin_m", "unknown_bonus_m"):
+        for name in ("clearance_margin_m", "unknown_bonus_m", "echo_mark_range_m"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise InvalidParameterError(f"{name} must be >= 0 metres, got {value!r}")
@@ -147,6 +264,7 @@ class TopologicalParams:
             "min_frontier_piece_cells",
             "join_candidates",
             "replan_burst",
+            "max_goal_visits",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
@@ -217,6 +335,7 @@ class TopologicalExplorer:
             "goal_seen": 0,
             "no_join": 0,
             "fallback_goals": 0,
+            "collided": 0,
         }
         self._graph = None
         self._entities = {"grid_cells": 0, "graph_nodes": 0, "graph_edges": 0}
@@ -230,6 +349,22 @@ class TopologicalExplorer:
         if self._frame is None:
             self._setup(grid)
         t = obs.t_s
+        pose = obs.pose
+        ox, oy = self._frame.origin_xy_m
+        res = self._frame.resolution_m
+        geom = self._geometry
+        _mark_echoes(
+            self._echo,
+            obs.ranges_m,
+            geom.cos_a,
+            geom.sin_a,
+            pose.theta_rad,
+            (pose.x_m - ox) / res,
+            self._frame.rows - (pose.y_m - oy) / res,
+            self._body_radius_cells,
+            res,
+            min(geom.range_m, self.params.echo_mark_range_m),
+        )
         if t >= self._next_sample_s:
             self._sample_growth(grid, obs)
             if t - self._last_growth_s > self.params.stuck_timeout_s:
@@ -304,6 +439,8 @@ class TopologicalExplorer:
         self._near_dr, self._near_dc = gn.disc_offsets(p.give_up_radius_fraction * sense_m / res)
         self._ignored = np.zeros(grid.shape, dtype=bool)
         self._n_given_up = 0
+        self._echo = np.zeros(grid.shape, dtype=bool)
+        self._visits = np.zeros(grid.shape, dtype=np.int16)
         self._goal_dr, self._goal_dc = gn.disc_offsets(self._goal_radius_m / res)
 
     def _sample_growth(self, grid: OccupancyGrid, obs: Observation) -> None:
@@ -366,9 +503,14 @@ class TopologicalExplorer:
         plan.index = index
         if event == "arrived":
             self._events["arrived"] += 1
+            self._count_visit(grid, plan.path.goal_xy_m)
             self._to_normal(t)
             return None
-        if event == "driving" and t >= plan.next_check_s:
+        if obs.collided:
+            # Contact: never push on (the sonars missed something); stop and replan.
+            self._events["collided"] += 1
+            event = "blocked"
+        elif event == "driving" and t >= plan.next_check_s:
             plan.next_check_s = t + self.params.recheck_period_s
             if self._goal_explored(grid, plan):
                 self._events["goal_seen"] += 1
@@ -442,7 +584,9 @@ class TopologicalExplorer:
         r1 = min(int(max(v0, v1)) + k + 1, frame.rows)
         c0 = max(int(min(u0, u1)) - k, 0)
         c1 = min(int(max(u0, u1)) + k + 1, frame.cols)
-        window = grid.log_odds[r0:r1, c0:c1] > grid.model.occupied_threshold
+        window = (grid.log_odds[r0:r1, c0:c1] > grid.model.occupied_threshold) | self._echo[
+            r0:r1, c0:c1
+        ]
         if not window.any():
             return True
         blocked = ndimage.binary_dilation(window, structure=self._footprint)
@@ -453,29 +597,47 @@ class TopologicalExplorer:
         us, vs = u0 + (u1 - u0) * skip, v0 + (v1 - v0) * skip
         return segment_is_clear(blocked, us - c0, vs - r0, u1 - c0, v1 - r0)
 
-    def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
-        """Add ``dt_s`` of exposure to the frontier cells near the robot; give up stale ones.
+    def _count_visit(self, grid: OccupancyGrid, goal_xy_m: tuple[float, float]) -> None:
+        """Frontier cells still in the disc of a goal the robot reached count one visit.
 
-        Works on a window around the robot only (a few hundred cells per sample).
+        After ``max_goal_visits`` visits they are given up: the guarantee that no goal can
+        draw the robot back for ever (exposure alone misses cells at the edge of the disc).
         """
         frame = grid.frame
-        r, c = (int(a) for a in frame.world_to_cell(x_m, y_m))
-        k = int(np.max(np.abs(self._near_dr))) + 1 if self._near_dr.size else 1
-        r0, r1 = max(r - k, 0), min(r + k + 1, frame.rows)
-        c0, c1 = max(c - k, 0), min(c + k + 1, frame.cols)
-        lo = grid.log_odds[r0:r1, c0:c1]
-        free = lo < grid.model.free_threshold
-        unknown = ~free & (lo <= grid.model.occupied_threshold)
-        frontier = gn.frontier_mask(free, unknown)
-        rr, cc = r + self._near_dr, c + self._near_dc
-        ok = (rr >= r0) & (rr < r1) & (cc >= c0) & (cc < c1)
+        r, c = (int(a) for a in frame.world_to_cell(*goal_xy_m))
+        rr, cc = r + self._goal_dr, c + self._goal_dc
+        ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
         rr, cc = rr[ok], cc[ok]
-        hit = frontier[rr - r0, cc - c0]
+        hit = self._frontier(grid)[rr, cc]
         rr, cc = rr[hit], cc[hit]
-        self._exposure_s[rr, cc] += dt_s
-        stale = self._exposure_s[rr, cc] >= self.params.give_up_exposure_s
+        self._visits[rr, cc] += 1
+        stale = self._visits[rr, cc] >= self.params.max_goal_visits
         self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
         self._ignored[rr, cc] |= stale
+
+    def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
+        """Add ``dt_s`` of exposure to the frontier cells in sight near the robot.
+
+        A frontier cell still unknown after ``give_up_exposure_s`` of exposure is given up.
+        "In sight": the straight line from the robot runs through known free cells that never
+        echoed, so a cell seen through a wall the grid cleared by mistake gets no exposure.
+        """
+        frame = grid.frame
+        u, v = (float(a) for a in frame.world_to_image(x_m, y_m))
+        self._n_given_up += _expose_kernel(
+            grid.log_odds,
+            self._echo,
+            self._exposure_s,
+            self._ignored,
+            u,
+            v,
+            self._near_dr,
+            self._near_dc,
+            grid.model.free_threshold,
+            grid.model.occupied_threshold,
+            dt_s,
+            self.params.give_up_exposure_s,
+        )
 
     def _frontier(self, grid: OccupancyGrid):
         return gn.frontier_mask(
@@ -493,7 +655,11 @@ class TopologicalExplorer:
         t = obs.t_s
         wall0 = time.perf_counter()
         free = grid.free_mask()
-        unknown = ~(free | grid.occupied_mask())
+        occupied = grid.occupied_mask()
+        unknown = ~(free | occupied)
+        # Plan on the grid's free cells minus every cell that ever echoed (see _mark_echoes).
+        free = free & ~self._echo
+        occupied = occupied | self._echo
         config = configuration_free(~free, self._config_radius_cells)
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
@@ -510,7 +676,13 @@ class TopologicalExplorer:
             free, unknown, self._ignored, min_piece_cells=self.params.min_frontier_piece_cells
         )
         path = self._choose_path(
-            graph, frontier=frontier, free=free, config=config, grid=grid, obs=obs
+            graph,
+            frontier=frontier,
+            free=free,
+            occupied=occupied,
+            config=config,
+            grid=grid,
+            obs=obs,
         )
         self._planning_wall_s += time.perf_counter() - wall0
         if path is not None:
@@ -538,7 +710,9 @@ class TopologicalExplorer:
         )
         return False
 
-    def _choose_path(self, graph, *, frontier, free, config, grid, obs) -> gn.PlannedPath | None:
+    def _choose_path(
+        self, graph, *, frontier, free, occupied, config, grid, obs
+    ) -> gn.PlannedPath | None:
         p = self.params
         frame = grid.frame
         ids, xy = gn.node_arrays(graph)
@@ -552,7 +726,7 @@ class TopologicalExplorer:
         links: list = []
         for blocked in (
             ~configuration_free(~free, self._body_radius_cells),
-            ~configuration_free(grid.occupied_mask(), self._body_radius_cells),
+            ~configuration_free(occupied, self._body_radius_cells),
         ):
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
@@ -574,7 +748,8 @@ class TopologicalExplorer:
             config,
             covered,
             frame,
-            sense_radius_m=self._goal_radius_m,
+            free=free,
+            sense_radius_m=p.fallback_radius_fraction * self._sense_m,
             min_cells=p.min_goal_cells,
         )
         for k, (txy, count) in enumerate(targets):
