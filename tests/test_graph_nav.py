@@ -150,21 +150,42 @@ def test_dilate8_matches_scipy():
 def test_fallback_targets_only_for_observable_uncovered_pieces():
     config = np.zeros(FRAME.shape, dtype=bool)
     config[5:15, 5:10] = True
+    free = np.zeros(FRAME.shape, dtype=bool)
+    free[3:17, 3:12] = True
+    free[10:13, 12:25] = True  # a free strip towards the far piece
     frontier = np.zeros(FRAME.shape, dtype=bool)
     frontier[5:8, 12] = True  # 2-3 cells right of configuration space: observable
     frontier[10:13, 25] = True  # 15 cells away: no place the robot can stand sees it
     covered = np.zeros(FRAME.shape, dtype=bool)
-    targets = gn.fallback_targets(frontier, config, covered, FRAME, sense_radius_m=0.4, min_cells=2)
-    assert len(targets) == 1
-    (x, y), size = targets[0]
+
+    def targets():
+        return gn.fallback_targets(
+            frontier, config, covered, FRAME, free=free, sense_radius_m=0.4, min_cells=2
+        )
+
+    found = targets()
+    assert len(found) == 1
+    (x, y), size = found[0]
     r, c = FRAME.world_to_cell(x, y)
     assert config[r, c]
     assert size == 3
     assert c == 9
     covered[5:8, 12] = True
-    assert (
-        gn.fallback_targets(frontier, config, covered, FRAME, sense_radius_m=0.4, min_cells=2) == []
-    )
+    assert targets() == []
+
+
+def test_fallback_targets_need_a_line_of_sight():
+    config = np.zeros(FRAME.shape, dtype=bool)
+    config[5:15, 5:10] = True
+    free = np.zeros(FRAME.shape, dtype=bool)
+    free[3:17, 3:13] = True
+    frontier = np.zeros(FRAME.shape, dtype=bool)
+    frontier[5:9, 13] = True
+    covered = np.zeros(FRAME.shape, dtype=bool)
+    kwargs = {"free": free, "sense_radius_m": 0.4, "min_cells": 2}
+    assert len(gn.fallback_targets(frontier, config, covered, FRAME, **kwargs)) == 1
+    free[:, 11] = False  # a wall the grid knows between the robot's space and the piece
+    assert gn.fallback_targets(frontier, config, covered, FRAME, **kwargs) == []
 
 
 def test_simple_graph_keeps_the_shorter_parallel_chain_and_drops_loops():
