@@ -115,7 +115,10 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 def _step_kernel(  # noqa: PLR0917
     occ, padded, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise, noise_row, out
 ):
-    """Advance ``state = [x, y, theta, path_m]`` by one step and scan; return collided."""
+    """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
+
+    Returns ``(x, y, theta, collided)`` so the caller need not read the state back.
+    """
     res = params[_P_RES]
     ox = params[_P_OX]
     oy = params[_P_OY]
@@ -175,7 +178,32 @@ def _step_kernel(  # noqa: PLR0917
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
         res, noise[noise_row], out,
     )
-    return collided
+    return x, y, theta, collided
+
+
+def _plain_frozen(cls: type) -> bool:
+    """Whether instances of a frozen dataclass can be filled through ``__dict__``."""
+    return not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
+
+
+if _plain_frozen(Pose) and _plain_frozen(Observation):
+    # The frozen-dataclass __init__ (one object.__setattr__ per field) costs about a
+    # microsecond per step, ~10 % of a whole step; filling __dict__ makes identical values.
+    _object_new = object.__new__
+
+    def _new_pose(x: float, y: float, theta: float) -> Pose:
+        pose = _object_new(Pose)
+        pose.__dict__.update(x_m=x, y_m=y, theta_rad=theta)
+        return pose
+
+    def _new_observation(t_s: float, pose: Pose, ranges, collided: bool) -> Observation:
+        obs = _object_new(Observation)
+        obs.__dict__.update(t_s=t_s, pose=pose, ranges_m=ranges, collided=collided)
+        return obs
+
+else:  # pragma: no cover - only if the value types gain validation or slots
+    _new_pose = Pose
+    _new_observation = Observation
 
 
 class Simulator:
@@ -238,6 +266,7 @@ class Simulator:
         self._noise = np.zeros((_NOISE_BLOCK, self._ring.count))
         self._noise_row = _NOISE_BLOCK
         self._state = np.zeros(4)
+        self._count = self._ring.count
         self._steps = 0
         self._pose: Pose | None = None
         self.collisions = 0
@@ -269,6 +298,10 @@ class Simulator:
         params[_P_RANGE] = self._ring.range_m / res
         params[_P_COSINC] = self._ring.cos_max_incidence
         self._params = params
+        self._kernel_args = (
+            self._occ, self._padded, self._clear, self._normals, self._geometry, params,
+            self._state,
+        )
 
     def replace_world(self, world: World) -> None:
         """Swap the ground truth for one with the same frame (a door closes mid-run).
@@ -336,10 +369,7 @@ class Simulator:
         ranges = np.empty(self._ring.count)
         row = self._noise_row_index()  # may redraw self._noise: take the row first
         # A zero command scans at the start without moving (same kernel as every step).
-        _step_kernel(
-            self._occ, self._padded, self._clear, self._normals, self._geometry, self._params,
-            self._state, 0.0, 0.0, self._noise, row, ranges,
-        )
+        _step_kernel(*self._kernel_args, 0.0, 0.0, self._noise, row, ranges)
         self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
 
@@ -366,29 +396,26 @@ class Simulator:
         Observation
             Time, true pose, ranges and whether contact cut the step short.
         """
-        if self._pose is None:
-            self._require_reset()
-        v = command.v_mps
-        omega = command.omega_radps
+        v = float(command.v_mps)
+        omega = float(command.omega_radps)
         if not (math.isfinite(v) and math.isfinite(omega)):
             raise InvalidParameterError(f"command must be finite, got {command}")
+        if self._pose is None:
+            self._require_reset()
         row = self._noise_row
         if row >= _NOISE_BLOCK:
             row = self._noise_row_index()
         else:
             self._noise_row = row + 1
-        ranges = np.empty(self._ring.count)
-        state = self._state
-        collided = _step_kernel(
-            self._occ, self._padded, self._clear, self._normals, self._geometry, self._params,
-            state, float(v), float(omega), self._noise, row, ranges,
+        ranges = np.empty(self._count)
+        x, y, theta, collided = _step_kernel(
+            *self._kernel_args, v, omega, self._noise, row, ranges
         )
-        self._steps += 1
+        self._steps = steps = self._steps + 1
         if collided:
             self.collisions += 1
-        x, y, theta = state[:3].tolist()
-        self._pose = pose = Pose(x, y, theta)
-        return Observation(self._steps * self._dt_s, pose, ranges, collided)
+        self._pose = pose = _new_pose(x, y, theta)
+        return _new_observation(steps * self._dt_s, pose, ranges, collided)
 
     def _require_reset(self) -> None:
         if self._pose is None:
