@@ -159,13 +159,16 @@ def save_grid_picture(
 
 
 def save_grid_sequence(
-    snapshots: Sequence[tuple[OccupancyGrid, Pose | None, str]],
+    snapshots: Sequence[tuple],
     path: str | Path,
     *,
     truth: World | None = None,
     dpi: int = 120,
 ) -> Path:
-    """Several grids side by side (during and after exploration), each ``(grid, pose, title)``."""
+    """Several grids side by side (during and after exploration).
+
+    Each snapshot is ``(grid, pose, title)`` or ``(grid, pose, title, trajectory)``.
+    """
     if not snapshots:
         raise InvalidParameterError("snapshots must hold at least one (grid, pose, title)")
     path = Path(path)
@@ -173,8 +176,10 @@ def save_grid_sequence(
     width, height = snapshots[0][0].frame.size_m
     fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 4.0 * height / width + 0.6), squeeze=False)
     try:
-        for ax, (grid, pose, title) in zip(axes[0], snapshots, strict=True):
-            draw_grid(ax, grid, pose=pose, truth=truth, title=title)
+        for ax, snap in zip(axes[0], snapshots, strict=True):
+            grid, pose, title = snap[:3]
+            trajectory = snap[3] if len(snap) > 3 else None
+            draw_grid(ax, grid, pose=pose, trajectory=trajectory, truth=truth, title=title)
         fig.tight_layout()
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=dpi)
