@@ -9,7 +9,9 @@ from toponav.errors import InvalidParameterError, OutOfMapError
 from toponav.frame import GridFrame
 from toponav.mapping import InverseSonarModel, OccupancyGrid
 from toponav.robot import load_robot
-from toponav.types import Pose
+from toponav.simulator import Simulator
+from toponav.types import Command, Pose
+from toponav.world.core import World
 
 RES = 0.01
 N = 40  # a 0.40 m square map
@@ -442,3 +444,32 @@ def test_max_range_clears_no_further_than_its_floor():
     for _ in range(30):
         grid.update(Pose(0.5, 0.5, 0.0), np.full(24, 0.14))
     assert grid.log_odds[~under].min() == grid.model.log_odds_min
+
+
+def test_simulated_robot_turning_in_place_maps_the_walls_it_faces():
+    """The same property with ranges from the simulator (ring cast, incidence rule, noise)."""
+    occupied, frame = square_room()
+    world = World("room", occupied, frame)
+    sim = Simulator(world, ROBOT, seed=5)
+    x, y = 0.12, 0.14
+    obs = sim.reset(start=Pose(x, y, 0.0))
+    grid = OccupancyGrid(frame, ROBOT)
+    grid.update(obs.pose, obs.ranges_m)
+    turn = Command(0.0, ROBOT.max_turn_rate_radps)
+    steps = math.ceil(3 * 2 * math.pi / (ROBOT.max_turn_rate_radps * sim.dt_s))  # 3 turns
+    for _ in range(steps):
+        obs = sim.step(turn)
+        grid.update(obs.pose, obs.ranges_m)
+    assert obs.pose.distance_to(x, y) < 1e-9  # it turned in place
+    reach = ROBOT.body_radius_m + ROBOT.sonar.range_m - RES
+    facing = head_on(occupied, frame, x, y, max_angle_rad=math.radians(15.0), max_dist_m=reach)
+    assert facing.sum() > 10
+    assert np.all(grid.occupied_mask()[facing])
+    dist = centre_distance(frame, x, y)
+    front = face_cells(~occupied) & ~occupied
+    assert np.all(grid.free_mask()[~occupied & (dist < reach) & ~front])
+    assert (
+        np.count_nonzero(grid.occupied_mask() & ~occupied) <= 0.1 * (front & (dist < reach)).sum()
+    )
+    far = dist > ROBOT.body_radius_m + ROBOT.sonar.range_m + 2.5 * RES
+    assert np.all(grid.log_odds[far] == 0.0)
