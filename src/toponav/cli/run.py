@@ -69,6 +69,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})"
     )
     parser.add_argument("--quiet", action="store_true", help="no progress line, no summary")
+    parser.add_argument(
+        "--animate", nargs="?", const="exploration.gif", default=None, metavar="GIF",
+        help="also write an animated GIF of the exploration (default DIR/exploration.gif)",
+    )  # fmt: skip
     parser.set_defaults(handler=handle)
 
 
@@ -113,12 +117,20 @@ def handle(args: argparse.Namespace) -> int:
     )
     progress = None if args.quiet else _Progress(args.max_sim_time)
     try:
-        result = run_episode(config, record_trace=True, progress=progress, frame_interval_s=1e12)
+        # --animate: grid + plan frames every few simulated seconds (toponav.plot.animate).
+        frame_s = 1e12 if args.animate is None else 3.0
+        result = run_episode(
+            config, record_trace=True, progress=progress, frame_interval_s=frame_s
+        )
     finally:
         if progress is not None:
             progress.close()
     out = Path(args.out)
     write_run_outputs(result, out, load_world(args.world))
+    if args.animate is not None:
+        from toponav.plot.animate import write_episode_animation  # noqa: PLC0415
+
+        write_episode_animation(result, out / args.animate)
     if not args.quiet:
         bound = result.lower_bound_s
         ratio = f" ({result.sim_time_s / bound:.1f}x the lower bound)" if bound > 0 else ""

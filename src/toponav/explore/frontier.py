@@ -61,6 +61,12 @@ class FrontierParams:
     ----------
     clearance_m : float
         Extra distance to known obstacles beyond the body radius.
+    unknown_blocks : bool
+        Whether unknown cells count as obstacles for the clearance (they always do for the
+        body centre's own cell).
+    speck_cells : int
+        The fallback plan (nothing reachable with the clearance) ignores occupied clusters
+        smaller than this; 0 keeps them.
     reach_m : float or None
         A goal cell lies within this distance of its frontier; ``None``: body radius plus half
         the sonar range (the frontier is then well inside the sonar cones).
@@ -92,6 +98,8 @@ class FrontierParams:
     """
 
     clearance_m: float = 0.008
+    unknown_blocks: bool = False
+    speck_cells: int = 8
     reach_m: float | None = None
     potential_scale: float = 3.0
     gain_scale: float = 1.0
@@ -119,6 +127,17 @@ class FrontierParams:
                 "replan_period_s and lookahead_m must be > 0 and min_frontier_cells >= 1, got "
                 f"{self.replan_period_s}, {self.lookahead_m}, {self.min_frontier_cells}"
             )
+
+
+def _specks(occupied: NDArray[np.bool_], max_cells: int) -> NDArray[np.bool_]:
+    """Occupied cells in 8-connected clusters of fewer than ``max_cells`` cells."""
+    labels, n = ndimage.label(occupied, structure=np.ones((3, 3), dtype=bool))
+    if n == 0:
+        return np.zeros_like(occupied)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    small = sizes < max_cells
+    small[0] = False
+    return small[labels]
 
 
 class FrontierExplorer:
@@ -151,6 +170,7 @@ class FrontierExplorer:
         self._cells = 0
         self._blacklist: NDArray[np.bool_] | None = None
         self._n_blacklisted = 0
+        self._tight_plans = 0
         self._path_xy: NDArray[np.float64] | None = None
         self._path_i = 0
         self._goal_rc: tuple[int, int] | None = None
@@ -174,7 +194,10 @@ class FrontierExplorer:
             decisions=self._decisions,
             planning_wall_s=self._planning_s,
             entities={"grid_cells": self._cells, "graph_nodes": 0, "graph_edges": 0},
-            extra={"blacklisted_frontiers": self._n_blacklisted},
+            extra={
+                "blacklisted_frontiers": self._n_blacklisted,
+                "plans_without_clearance": self._tight_plans,
+            },
         )
 
     def snapshot(self) -> dict[str, Any]:
@@ -227,25 +250,47 @@ class FrontierExplorer:
         frame = grid.frame
         res = frame.resolution_m
         free, unknown = grid.free_mask(), grid.unknown_mask()
-        passable = configuration_space(free, (robot.body_radius_m + p.clearance_m) / res)
-        source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
+        occupied_known = grid.occupied_mask()
         if self._blacklist is None:
             self._blacklist = np.zeros(frame.shape, dtype=bool)
-        occupied = grid.occupied_mask() if p.ignore_wall_skin else None
+        occupied = occupied_known if p.ignore_wall_skin else None
         labels, n = cluster_frontiers(
             frontier_mask(free, unknown, occupied=occupied), min_cells=p.min_frontier_cells
         )
-        ranked = []
+
+        def rank(dist: NDArray[np.float64]) -> list:
+            return rank_frontiers(
+                labels, n, dist, res, reach_cells=self._reach_m() / res,
+                potential_scale=p.potential_scale, gain_scale=p.gain_scale,
+                blacklist=self._blacklist, blocked=occupied_known,
+            )  # fmt: skip
+
+        # Clearance is kept from known obstacles; unknown cells block only when
+        # unknown_blocks: otherwise a few undecided cells in a doorway would cut
+        # configuration space in two (the body centre itself must stand on known free space).
+        # When nothing is reachable with the clearance, plan once more with the bare body
+        # radius and without obstacle specks (occupied clusters under speck_cells): echo
+        # bands at oblique incidence narrow a door by a cell or two, or leave a phantom speck
+        # in it. The controller's front stop and avoidance still guard the body there.
+        room = free if p.unknown_blocks else ~occupied_known
+        ranked: list = []
+        source = None
         dist = np.full(frame.shape, np.inf)
-        if source is not None:
+        passable = np.zeros(frame.shape, dtype=bool)
+        for clearance_m in dict.fromkeys((p.clearance_m, 0.0)):
+            if clearance_m < p.clearance_m and p.speck_cells > 0:
+                room = room | _specks(occupied_known, p.speck_cells)
+            passable = configuration_space(room, (robot.body_radius_m + clearance_m) / res) & free
+            source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
+            if source is None:
+                continue
             seed = np.zeros(frame.shape, dtype=bool)
             seed[source] = True
             dist, _ = sweep_cost_field(passable, seed)
-            ranked = rank_frontiers(
-                labels, n, dist, res, reach_cells=self._reach_m() / res,
-                potential_scale=p.potential_scale, gain_scale=p.gain_scale,
-                blacklist=self._blacklist,
-            )  # fmt: skip
+            ranked = rank(dist)
+            if ranked:
+                self._tight_plans += clearance_m < p.clearance_m
+                break
         # Standing at the goal and the best frontier still wants the robot here: the sonars
         # get dwell_s to clear it; after that it cannot be cleared from here (cells behind a
         # corner, a gap in a wall's echo band): give up the cells this goal serves.
@@ -257,11 +302,7 @@ class FrontierExplorer:
                 self._planning_s += time.perf_counter() - start
                 return
             self._ban_near(labels > 0, ranked[0].goal_rc, res)
-            ranked = rank_frontiers(
-                labels, n, dist, res, reach_cells=self._reach_m() / res,
-                potential_scale=p.potential_scale, gain_scale=p.gain_scale,
-                blacklist=self._blacklist,
-            )  # fmt: skip
+            ranked = rank(dist)
         self._arrived_s = None
         self._decisions += 1
         self._cells = int(np.count_nonzero(passable))

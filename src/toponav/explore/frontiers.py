@@ -15,10 +15,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
+from toponav.raycast import segment_is_clear_kernel
 
 _FOUR = ndimage.generate_binary_structure(2, 1)
 _EIGHT = ndimage.generate_binary_structure(2, 2)
@@ -126,6 +128,8 @@ def rank_frontiers(
     potential_scale: float = 3.0,
     gain_scale: float = 1.0,
     blacklist: NDArray[np.bool_] | None = None,
+    blocked: NDArray[np.bool_] | None = None,
+    max_sight_checks: int = 256,
 ) -> list[Frontier]:
     """Rank the reachable, non-blacklisted clusters by explore_lite's cost, best first.
 
@@ -145,6 +149,13 @@ def rank_frontiers(
     blacklist : ndarray of bool, optional
         Frontier cells given up on: they are dropped (a cluster's other cells stay, so a long
         frontier whose near end cannot be seen from anywhere is still pursued elsewhere).
+
+    blocked : ndarray of bool, optional
+        Known obstacles: a goal must see its frontier cell (segment between cell centres
+        meeting no blocked cell, :func:`toponav.raycast.segment_is_clear_kernel`), else
+        the sonars could not clear the frontier from there (a frontier behind a wall).
+    max_sight_checks : int
+        Candidates tried per cluster, nearest first, before the cluster is skipped.
 
     Returns
     -------
@@ -167,11 +178,20 @@ def rank_frontiers(
         return []
     cand_label = nearest_label[rows, cols]
     cand_dist = distance_cells[rows, cols]
-    # Per label, the candidate with the smallest path distance (stable: row-major first).
+    # Per label, the candidate with the smallest path distance (stable: row-major first)
+    # that sees its frontier cell across no known obstacle, when ``blocked`` is given.
     order = np.lexsort((cand_dist, cand_label))
-    first = np.ones(order.size, dtype=bool)
-    first[1:] = cand_label[order][1:] != cand_label[order][:-1]
-    best = order[first]
+    if blocked is None:
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = cand_label[order][1:] != cand_label[order][:-1]
+        best = order[first]
+    else:
+        chosen = _first_visible(
+            cand_label[order].astype(np.int64), rows[order], cols[order],
+            near_r[rows, cols][order], near_c[rows, cols][order],
+            np.ascontiguousarray(blocked, dtype=np.bool_), n_clusters, max_sight_checks,
+        )  # fmt: skip
+        best = order[chosen[chosen >= 0]]
     sizes = np.bincount(labels.ravel(), minlength=n_clusters + 1)
     fr, fc = np.nonzero(frontier)
     fl = labels[fr, fc]
@@ -196,6 +216,27 @@ def rank_frontiers(
         )
     ranked.sort(key=lambda f: (f.cost, f.label))
     return ranked
+
+
+@njit(cache=True)
+def _first_visible(labels, rows, cols, target_r, target_c, blocked, n_labels, max_tries):  # noqa: PLR0917
+    """Index of the first candidate per label that sees its target (-1 if none in budget)."""
+    out = np.full(n_labels + 1, -1, dtype=np.int64)
+    tries = 0
+    current = -1
+    for i in range(labels.shape[0]):
+        label = labels[i]
+        if label != current:
+            current = label
+            tries = 0
+        if out[label] >= 0 or tries >= max_tries:
+            continue
+        tries += 1
+        if segment_is_clear_kernel(
+            blocked, cols[i] + 0.5, rows[i] + 0.5, target_c[i] + 0.5, target_r[i] + 0.5
+        ):
+            out[label] = i
+    return out
 
 
 def descend_path(

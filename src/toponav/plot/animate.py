@@ -146,6 +146,7 @@ def write_animation(
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
+    ax.set_title(f"{title} t = 00.00 min", fontsize=9)  # reserve the title's room
     fig.tight_layout()
     dynamic: list[Any] = []
     images = []
@@ -176,3 +177,39 @@ def write_animation(
     plt.close(fig)
     imageio.mimsave(path, images, duration=1000.0 / fps, loop=0)
     return path
+
+
+def write_episode_animation(
+    result: Any, path: str | Path, *, fps: float = 10.0, max_frames: int = 150
+) -> Path:
+    """Animate an ``EpisodeResult`` recorded with ``record_trace=True``.
+
+    ``toponav run --animate`` records a frame every 3 simulated seconds; the GIF shows at
+    most ``max_frames`` of them (see :func:`write_animation`).
+
+    Parameters
+    ----------
+    result : EpisodeResult
+        Its ``trace`` supplies the frames and poses, its ``grid`` the frame and the robot.
+    path : str or Path
+        Output ``.gif``.
+    fps, max_frames
+        As for :func:`write_animation`.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    if result.trace is None:
+        raise InvalidParameterError("the episode has no trace: run it with record_trace=True")
+    return write_animation(
+        result.trace.frames,
+        result.grid.frame,
+        result.grid.robot,
+        path,
+        trajectory=result.trace.poses,
+        title=f"{result.world} / {result.planner}",
+        fps=fps,
+        max_frames=max_frames,
+    )
