@@ -20,6 +20,7 @@ Run: ``.venv/bin/python benchmarks/sim_speed.py [--steps N] [--repeats R]``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import statistics
 import time
@@ -142,16 +143,21 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--robot", default="khepera")
+    parser.add_argument("--robot", default="khepera", help="profile name or YAML path")
+    parser.add_argument("--rays", type=int, default=None, help="override rays_per_cone")
     args = parser.parse_args()
     robot = load_robot(args.robot)
+    if args.rays is not None:
+        sonar = dataclasses.replace(robot.sonar, rays_per_cone=args.rays)
+        robot = dataclasses.replace(robot, sonar=sonar)
 
     # Warm-up: compile (or load cached) kernels outside the timings.
     time_arena(arena_names()[0], 200, 1, robot)
 
     header = (f"{'arena':<12} {'cells':>6} {'contacts':>8} {'ring us':>8} {'naive us':>9} "
               f"{'naive/ring':>10} {'step us':>8} {'steps/s':>9} {'RTF':>7}")
-    print(f"robot {robot.name}, {args.steps} steps x {args.repeats} repeats, medians")
+    print(f"robot {robot.name} ({robot.sonar.count} sonars x {robot.sonar.rays_per_cone} rays), "
+          f"{args.steps} steps x {args.repeats} repeats, medians of CPU time")
     print(header)
     print("-" * len(header))
     rtfs = []

@@ -127,6 +127,14 @@ def test_wrappers_callable_from_numba():
     clear, t = both(blocked)
     assert not clear
     assert t == pytest.approx(1.5)
+    # Non-contiguous views work too (the kernels copy them).
+    wide = np.zeros((3, 6), bool)
+    wide[0, 4] = True
+    clear, t = both(wide[:, ::2])
+    assert not clear
+    assert t == pytest.approx(1.5)
+    clear, t = both(blocked.T.copy().T)
+    assert not clear
 
 
 # --- property tests ------------------------------------------------------------------

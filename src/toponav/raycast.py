@@ -59,7 +59,7 @@ TOUCH_EPS = 1e-9
 def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     """Amanatides-Woo ray cast; returns ``(t, normal_u, normal_v)``.
 
-    ``blocked`` must be C-contiguous and ``(dir_u, dir_v)`` a unit vector. ``t`` is the
+    ``(dir_u, dir_v)`` must be a unit vector (a non-contiguous ``blocked`` is copied). ``t`` is the
     distance (cells) to the boundary of the first blocked cell (``0`` if the start cell is
     blocked or outside), or ``max_t`` if none is met first. The normal is the outward unit
     normal of the face entered (``(0, 0)`` when nothing was hit or the start cell is
@@ -68,7 +68,8 @@ def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     rows = blocked.shape[0]
     cols = blocked.shape[1]
     # Flat indexing: numba's 2-D indexing costs several times more in this loop.
-    flat = blocked.reshape(rows * cols)
+    # (A no-op for C-contiguous input, a copy otherwise: numba reshapes contiguous only.)
+    flat = np.ascontiguousarray(blocked).reshape(rows * cols)
     col = math.floor(u0)
     row = math.floor(v0)
     if row < 0 or col < 0 or row >= rows or col >= cols:
@@ -229,7 +230,7 @@ def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_
 @njit(cache=True)
 def cast_ray_padded_kernel(padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     """:func:`cast_ray_flat_kernel` taking the 2-D :func:`pad_blocked` raster."""
-    flat = padded.reshape(padded.shape[0] * padded.shape[1])
+    flat = np.ascontiguousarray(padded).reshape(padded.shape[0] * padded.shape[1])
     return cast_ray_flat_kernel(flat, padded.shape[1], padded.shape[0], u0, v0, dir_u, dir_v, max_t)
 
 
@@ -248,7 +249,7 @@ def segment_is_clear_kernel(blocked, u0, v0, u1, v1):
     """
     eps = TOUCH_EPS
     cols = blocked.shape[1]
-    flat = blocked.reshape(blocked.shape[0] * cols)
+    flat = np.ascontiguousarray(blocked).reshape(blocked.shape[0] * cols)
     du = u1 - u0
     dv = v1 - v0
     v_lo = min(v0, v1)
