@@ -15,7 +15,7 @@ from toponav.topology import build_graph
 from toponav.topology.chaining import chain_skeleton
 from toponav.topology.pruning import (
     ChainGraph,
-    NearestCells,
+    clearance_cells,
     path_length_cells,
     prune_spurs,
     prune_unknown,
@@ -29,13 +29,23 @@ def test_path_length_counts_diagonals_as_sqrt2():
     assert np.isclose(path_length_cells(np.array([[0, 0], [0, 1], [1, 2], [2, 3]])), 1 + 2 * 2**0.5)
 
 
-def test_nearest_cells_is_exact_euclidean():
+def test_clearance_is_exact_euclidean():
     mask = np.zeros((20, 20), bool)
     mask[10, 10] = True
-    d = NearestCells(mask, border=False)(np.array([[10, 13], [14, 13], [10, 10]]))
+    d = clearance_cells(mask, np.array([[10, 13], [14, 13], [10, 10]]), border=False)
     assert np.allclose(d, [3.0, 5.0, 0.0])
-    edge = NearestCells(np.zeros((5, 5), bool), border=True)(np.array([[2, 2]]))
+    edge = clearance_cells(np.zeros((5, 5), bool), np.array([[2, 2]]), border=True)
     assert np.allclose(edge, [3.0])  # the raster's border counts as blocked
+    assert np.isinf(clearance_cells(mask, np.array([[0, 0]]), border=False, cap_cells=5.0)[0])
+    assert np.isinf(clearance_cells(np.zeros((3, 3), bool), np.array([[1, 1]]), border=False)[0])
+
+
+def test_clearance_matches_the_distance_transform():
+    rng = np.random.default_rng(1)
+    mask = rng.random((30, 40)) < 0.05
+    q = np.argwhere(rng.random((30, 40)) < 0.2)
+    exact = ndimage.distance_transform_edt(~mask)[q[:, 0], q[:, 1]]
+    assert np.allclose(clearance_cells(mask, q, border=False), exact)
 
 
 def _spur_tree() -> np.ndarray:
@@ -92,11 +102,13 @@ def test_tips_are_cut_back_from_unknown_space():
     unknown[:, 45:] = True
     frame = GridFrame(free.shape, FRAME_RES)
     topo = build_graph(free & ~unknown, frame, unknown=unknown, unknown_margin_m=0.5)
-    d = NearestCells(unknown, border=False)
+    def d(rc):
+        return clearance_cells(unknown, np.array([rc]), border=False)[0]
+
     for _, a in topo.graph.nodes(data=True):
-        assert d(np.array([[a["row"], a["col"]]]))[0] >= 5.0 - 1e-9
+        assert d((a["row"], a["col"])) >= 5.0 - 1e-9
     plain = build_graph(free & ~unknown, frame)
-    nearest = min(d(np.array([[a["row"], a["col"]]]))[0] for _, a in plain.graph.nodes(data=True))
+    nearest = min(d((a["row"], a["col"])) for _, a in plain.graph.nodes(data=True))
     assert nearest < 5.0  # without the unknown mask the tip runs up to the unexplored edge
 
 

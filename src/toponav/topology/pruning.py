@@ -22,12 +22,12 @@ disconnects a graph component and never removes one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 _SQRT2 = float(np.sqrt(2.0))
 
@@ -48,39 +48,52 @@ def path_length_cells(path: NDArray[np.int64]) -> float:
     return float(_length_kernel(np.asarray(path, dtype=np.int64)))
 
 
-class NearestCells:
-    """Exact Euclidean distance (cells, centre to centre) from query cells to a mask's cells.
+@njit(cache=True)
+def _ring_distance(mask, rows_q, cols_q, border, cap):
+    """Exact distance (cells) from each query cell to the nearest True cell, by square rings.
 
-    Only the True cells bordering a False cell can be nearest, so the tree holds just those.
-    With ``border`` the cells just outside the raster count as True too. Distances are ``inf``
-    when the mask is empty.
+    Every cell of ring ``k`` (Chebyshev distance ``k``) is at least ``k`` away, so the search
+    stops once ``k`` exceeds the best distance found (or ``cap``: beyond it, ``inf``); cost
+    O(distance^2) per query.
     """
+    rows, cols = mask.shape
+    out = np.empty(rows_q.size, np.float64)
+    limit = min(rows + cols + 2, cap)
+    for q in range(rows_q.size):
+        r0 = rows_q[q]
+        c0 = cols_q[q]
+        best = np.inf
+        k = 0
+        while k <= limit and k <= best:
+            for dr in range(-k, k + 1):
+                step = 1 if dr in (-k, k) else 2 * k
+                for dc in range(-k, k + 1, max(step, 1)):
+                    r = r0 + dr
+                    c = c0 + dc
+                    inside = 0 <= r < rows and 0 <= c < cols
+                    if (inside and mask[r, c]) or (not inside and border):
+                        d = math.sqrt(dr * dr + dc * dc)
+                        best = min(best, d)
+            k += 1
+        out[q] = best
+    return out
 
-    def __init__(self, mask: NDArray[np.bool_], *, border: bool) -> None:
-        padded = np.pad(mask, 1, constant_values=border)
-        core = padded[1:-1, 1:-1] & ~(
-            padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
-        )
-        pts = np.argwhere(core)
-        if border:
-            rows, cols = mask.shape
-            r = np.arange(-1, rows + 1)
-            c = np.arange(-1, cols + 1)
-            ring = np.concatenate([
-                np.stack([r, np.full_like(r, -1)], 1),
-                np.stack([r, np.full_like(r, cols)], 1),
-                np.stack([np.full_like(c, -1), c], 1),
-                np.stack([np.full_like(c, rows), c], 1),
-            ])
-            pts = np.concatenate([pts, ring])
-        self._tree = cKDTree(pts) if len(pts) else None
 
-    def __call__(self, query_rc: NDArray) -> NDArray[np.float64]:
-        """Distances of ``(n, 2)`` query cells."""
-        query = np.asarray(query_rc, dtype=float).reshape(-1, 2)
-        if self._tree is None or len(query) == 0:
-            return np.full(len(query), np.inf)
-        return np.asarray(self._tree.query(query)[0], dtype=float)
+def clearance_cells(
+    mask: NDArray[np.bool_], query_rc: NDArray, *, border: bool, cap_cells: float = np.inf
+) -> NDArray[np.float64]:
+    """Exact Euclidean distance (cells, centre to centre) from query cells to the nearest True.
+
+    With ``border`` the cells outside the raster count as True. Distances beyond
+    ``cap_cells`` (and when nothing is True) are ``inf``. Cheap for queries near their nearest
+    True cell (junction half-widths, tips near unknown space).
+    """
+    q = np.asarray(query_rc, dtype=np.int64).reshape(-1, 2)
+    cap = int(min(math.ceil(cap_cells), 2**62)) if math.isfinite(cap_cells) else 2**62
+    d = _ring_distance(np.ascontiguousarray(mask, dtype=np.bool_),
+                       np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1]), border, cap)
+    d[d > cap_cells] = np.inf
+    return d
 
 
 @dataclass
@@ -99,30 +112,30 @@ class ChainGraph:
     @classmethod
     def from_chains(cls, chains) -> ChainGraph:
         """Working copy of :class:`toponav.topology.chaining.Chains`, paths end at node pixels."""
-        rc = {i: (int(r), int(c)) for i, (r, c) in enumerate(chains.node_rc)}
-        ring = {i for i, k in enumerate(chains.node_kind) if k == 2}
+        rc = {i: (r, c) for i, (r, c) in enumerate(chains.node_rc.tolist())}
+        ring = {i for i, k in enumerate(chains.node_kind.tolist()) if k == 2}
         g = cls(node_rc=rc, node_ring=ring)
         for i in rc:
             g.incident[i] = []
-        for a, b, path in zip(chains.src, chains.dst, chains.paths, strict=True):
-            p = np.asarray(path, dtype=np.int64)
+        for a, b, raw in zip(chains.src.tolist(), chains.dst.tolist(), chains.paths, strict=True):
             # Route the chain's ends through their junction clusters to the node pixels.
-            head = chains.route_to_node(int(p[0, 0]), int(p[0, 1]))
-            tail = chains.route_to_node(int(p[-1, 0]), int(p[-1, 1]))
-            if len(head) > 1 or len(tail) > 1:
-                p = np.concatenate([head[::-1], p[1:-1], tail])
-            g.add_edge(int(a), int(b), p)
+            r0, c0 = int(raw[0, 0]), int(raw[0, 1])
+            r1, c1 = int(raw[-1, 0]), int(raw[-1, 1])
+            path = raw
+            if (r0, c0) != rc[a] or (r1, c1) != rc[b]:
+                head = chains.route_to_node(r0, c0)
+                tail = chains.route_to_node(r1, c1)
+                path = np.concatenate([head[::-1], raw[1:-1], tail])
+            g.add_edge(a, b, path)
         return g
 
     def add_edge(self, a: int, b: int, path: NDArray[np.int64]) -> None:
         """Add a chain, anchoring its ends at the node pixels."""
         ra = self.node_rc[a]
         rb = self.node_rc[b]
-        first = path[0]
-        if first[0] != ra[0] or first[1] != ra[1]:
+        if (int(path[0, 0]), int(path[0, 1])) != ra:
             path = np.concatenate([np.array([ra], np.int64), path])
-        last = path[-1]
-        if last[0] != rb[0] or last[1] != rb[1]:
+        if (int(path[-1, 0]), int(path[-1, 1])) != rb:
             path = np.concatenate([path, np.array([rb], np.int64)])
         eid = self.next_id
         self.next_id += 1
@@ -185,14 +198,14 @@ def prune_spurs(
 ) -> int:
     """Remove spurs until stable (see the module docstring); returns the number removed."""
     removed = 0
-    half_width = NearestCells(blocked, border=True)
     for _ in range(max_rounds):
         spurs = []
         junctions = []
+        deg = {n: len(inc) for n, inc in g.incident.items()}
         for eid, (a, b, path) in g.edges.items():
             if a == b:
                 continue
-            da, db = g.degree(a), g.degree(b)
+            da, db = deg[a], deg[b]
             if da == 1 and db >= 3:
                 spurs.append((eid, a, b, path))
                 junctions.append(g.node_rc[b])
@@ -201,7 +214,7 @@ def prune_spurs(
                 junctions.append(g.node_rc[a])
         if not spurs:
             break
-        clearance = half_width(np.array(junctions))
+        clearance = clearance_cells(blocked, np.array(junctions), border=True)
         cut = [
             (eid, tip)
             for (eid, tip, _, path), half in zip(spurs, clearance, strict=True)
@@ -224,7 +237,6 @@ def prune_unknown(
     if not unknown.any():
         return 0
     changes = 0
-    to_unknown = NearestCells(unknown, border=False)
     for _ in range(max_rounds):
         changed = False
         for eid in sorted(g.edges):
@@ -237,7 +249,7 @@ def prune_unknown(
                 if eid not in g.edges or g.degree(tip) != 1:
                     continue
                 path = g.oriented(eid, tip)
-                dist = to_unknown(path)
+                dist = clearance_cells(unknown, path, border=False, cap_cells=margin_cells + 1)
                 if dist[0] >= margin_cells:
                     continue
                 far = np.flatnonzero(dist >= margin_cells)
