@@ -81,10 +81,22 @@ def test_tables_put_ours_beside_the_paper():
     assert "7.0 ± 1.0" in office  # topological: 6, 8, 7 minutes
     assert "+53%" in office  # 1 - 7 / 15
     assert "[1/2]" in office  # frontier: one complete of two stored
+    assert "| Office | frontier | 1/2 | 1/2 | 1 | 0.995 | 0.995 | 0 |" in t1
     t2 = table2_markdown(summary)
     office2 = next(line for line in t2.splitlines() if line.startswith("| Office"))
     assert office2.split(" | ")[1:6] == ["28900", "20000", "110", "80", "81"]
     assert office2.rstrip(" |").endswith("250")
+
+
+def test_success_needs_coverage_and_no_collision():
+    rows = _rows()[:2]
+    rows[0].result["coverage"] = 0.5  # complete, but most of the arena unseen
+    rows[1].result["collisions"] = 3
+    summary = summarize(rows)
+    assert summary[("office", "value-iteration")].n_success == 0
+    assert summary[("office", "value-iteration")].n_complete == 1
+    assert summary[("office", "topological")].n_success == 0
+    assert summary[("office", "value-iteration")].coverage_min == 0.5
 
 
 def test_write_report_files(tmp_path):

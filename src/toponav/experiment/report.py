@@ -44,6 +44,8 @@ ARENA_TITLES: dict[str, str] = {
     "aaai": "AAAI contest",
 }
 PLANNER_ORDER = ("value-iteration", "topological", "frontier")
+#: Coverage a complete trial needs to count as a success.
+SUCCESS_COVERAGE = 0.99
 
 CSV_FIELDS = (
     "key", "world", "planner", "seed", "start_x_m", "start_y_m", "start_theta_rad",
@@ -66,6 +68,11 @@ class CellSummary:
         Stored trials (errors included).
     n_errors, n_complete : int
         Trials that raised; trials whose explorer said ``complete``.
+    n_success : int
+        Trials complete with coverage >= :data:`SUCCESS_COVERAGE` and no collision (the
+        explorer issues' acceptance test).
+    coverage_min : float
+        Lowest final coverage.
     minutes_mean, minutes_std : float
         Simulated exploration time in minutes over the trials that ran (``nan`` if none; std
         with ``ddof=1``, ``nan`` for one trial).
@@ -86,11 +93,13 @@ class CellSummary:
     n: int
     n_errors: int
     n_complete: int
+    n_success: int
     minutes_mean: float
     minutes_std: float
     lower_bound_multiple: float
     lower_bound_min: float
     coverage_mean: float
+    coverage_min: float
     collisions: int
     grid_cells: float
     graph_nodes: float
@@ -99,6 +108,14 @@ class CellSummary:
 
 def _mean(values: Sequence[float]) -> float:
     return float(np.mean(values)) if len(values) else math.nan
+
+
+def _success(result: dict) -> bool:
+    return (
+        result.get("status") == "complete"
+        and (result.get("coverage") or 0.0) >= SUCCESS_COVERAGE
+        and result.get("collisions", 0) == 0
+    )
 
 
 def summarize(rows: Sequence[TrialRow]) -> dict[tuple[str, str], CellSummary]:
@@ -129,6 +146,7 @@ def summarize(rows: Sequence[TrialRow]) -> dict[tuple[str, str], CellSummary]:
             n=len(group),
             n_errors=sum(row.status == "error" for row in group),
             n_complete=sum(r.get("status") == "complete" for r in ran),
+            n_success=sum(_success(r) for r in ran),
             minutes_mean=_mean(minutes),
             minutes_std=float(np.std(minutes, ddof=1)) if len(minutes) > 1 else math.nan,
             lower_bound_multiple=_mean(
@@ -136,6 +154,7 @@ def summarize(rows: Sequence[TrialRow]) -> dict[tuple[str, str], CellSummary]:
             ),
             lower_bound_min=_mean(bounds) / 60.0,
             coverage_mean=_mean([r.get("coverage", math.nan) for r in ran]),
+            coverage_min=min((r.get("coverage", math.nan) for r in ran), default=math.nan),
             collisions=int(sum(r.get("collisions", 0) for r in ran)),
             grid_cells=_mean([e.get("grid_cells", 0) for e in entities]),
             graph_nodes=_mean([e.get("graph_nodes", 0) for e in entities]),
@@ -159,7 +178,7 @@ def _fmt_time(cell: CellSummary | None) -> str:
     if cell is None or math.isnan(cell.minutes_mean):
         return "-"
     std = "" if math.isnan(cell.minutes_std) else f" ± {cell.minutes_std:.1f}"
-    done = f"{cell.n_complete}/{cell.n}"
+    done = f"{cell.n_success}/{cell.n}"
     return f"{cell.minutes_mean:.1f}{std} ({cell.lower_bound_multiple:.1f}x LB) [{done}]"
 
 
@@ -182,7 +201,9 @@ def table1_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
         "# Table 1: simulated exploration time (minutes)",
         "",
         "Ours: mean ± std over trials (time as a multiple of the physical lower bound, "
-        "design.md section 6) [trials whose explorer said complete / trials]. "
+        "design.md section 6) [successful trials / trials; success = the explorer said "
+        f"complete, coverage >= {SUCCESS_COVERAGE:g}, no collision]. Every trial counts "
+        "in the mean, failed ones too (see the quality table below). "
         "Saving: 1 - topological / value-iteration.",
         "",
         "| " + " | ".join(head) + " |",
@@ -201,7 +222,33 @@ def table1_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
         row += [_fmt_time(cells[p]) for p in planners]
         row.append(_speedup(cells.get("value-iteration"), cells.get("topological")))
         lines.append("| " + " | ".join(row) + " |")
+    lines += ["", _quality_markdown(summary, worlds, planners)]
     return "\n".join(lines) + "\n"
+
+
+def _quality_markdown(
+    summary: dict[tuple[str, str], CellSummary], worlds: list[str], planners: list[str]
+) -> str:
+    """Per arena and planner: status counts, coverage, collisions, errors."""
+    head = ["Arena", "Planner", "complete", "success", "errors", "coverage mean",
+            "coverage min", "collisions"]  # fmt: skip
+    lines = [
+        "## Trial quality",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for world in worlds:
+        for planner in planners:
+            c = summary.get((world, planner))
+            if c is None:
+                continue
+            lines.append(
+                f"| {arena_title(world)} | {planner} | {c.n_complete}/{c.n} | "
+                f"{c.n_success}/{c.n} | {c.n_errors} | {c.coverage_mean:.3f} | "
+                f"{c.coverage_min:.3f} | {c.collisions} |"
+            )
+    return "\n".join(lines)
 
 
 def _fmt_count(value: float) -> str:
