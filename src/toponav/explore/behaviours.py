@@ -67,8 +67,11 @@ def _avoid_kernel(ranges, cos_a, sin_a, influence_m, front_cos):  # pragma: no c
             w = w * w
             ax -= w * cos_a[k]
             ay -= w * sin_a[k]
-        if cos_a[k] >= front_cos and r < front:
-            front = r
+        # Driving forward closes on an echo at bearing phi at rate cos(phi): the distance
+        # left before contact is about r / cos(phi).
+        if cos_a[k] >= front_cos:
+            ahead = r / cos_a[k]
+            front = min(front, ahead)
     return ax, ay, front
 
 
@@ -77,7 +80,7 @@ def avoidance_vector(
     geometry: SonarGeometry,
     *,
     influence_m: float,
-    front_half_angle_rad: float = math.radians(35.0),
+    front_half_angle_rad: float = math.radians(75.0),
 ) -> tuple[float, float, float]:
     """Repulsive vector from the sonar ranges, in the robot frame, and the front clearance.
 
@@ -95,12 +98,15 @@ def avoidance_vector(
         Echoes at or beyond this distance exert no push.
     front_half_angle_rad : float
         Sonars within this angle of the heading make up the front sector.
+        A front echo at bearing ``phi`` counts as ``range / cos(phi)``: the forward travel
+        left before the body's rim reaches it.
 
     Returns
     -------
     (ax, ay, front_m) : tuple of float
         Push along the heading (``ax``, negative = backwards) and to the left (``ay``);
-        nearest echo in the front sector (``inf`` if that sector has no sonar).
+        forward clearance ``min(range / cos(phi))`` over the front sector (``inf`` if that
+        sector has no sonar).
     """
     ax, ay, front = _avoid_kernel(
         ranges_m, geometry.cos_a, geometry.sin_a, influence_m, math.cos(front_half_angle_rad)

@@ -210,6 +210,18 @@ class ValueIterationExplorer:
         Time without progress before the explorer reports ``stuck``.
     speed_fraction, turn_gain_per_s : float
         Passed to :class:`~toponav.explore.behaviours.DriveParams`.
+    sticky_echoes : bool
+        Keep every echo cell as an obstacle for planning, even where later max-range
+        readings (specular reflections) clear it in the grid (off by default: the grid's
+        max-range rule already keeps known walls, and echo cells scatter around small
+        pillars).
+    tight_clearance_m : float
+        When no goal is reachable with ``clearance_m`` (a passage only a little wider than
+        the body), the field is recomputed with this smaller clearance and followed at
+        ``tight_speed_fraction`` of the speed.
+    confirm_complete_s : float
+        Once no goal is reachable, the robot turns in place for this long (more scans)
+        and declares the arena explored only if that still holds.
     """
 
     name = "value-iteration"
@@ -231,9 +243,15 @@ class ValueIterationExplorer:
         stuck_timeout_s: float = 60.0,
         speed_fraction: float = 1.0,
         turn_gain_per_s: float = 4.0,
+        sticky_echoes: bool = False,
+        tight_clearance_m: float = 0.004,
+        tight_speed_fraction: float = 0.5,
+        confirm_complete_s: float = 3.0,
     ) -> None:
         for key, value in (
             ("replan_interval_s", replan_interval_s),
+            ("goal_reach_m", goal_reach_m),
+            ("tight_speed_fraction", tight_speed_fraction),
             ("replan_new_cells", replan_new_cells),
             ("min_replan_gap_s", min_replan_gap_s),
             ("goal_dwell_s", goal_dwell_s),
@@ -244,7 +262,8 @@ class ValueIterationExplorer:
             require(math.isfinite(value) and value > 0, f"{key} must be > 0, got {value!r}")
         for key, value in (
             ("clearance_m", clearance_m),
-            ("goal_reach_m", goal_reach_m),
+            ("tight_clearance_m", tight_clearance_m),
+            ("confirm_complete_s", confirm_complete_s),
             ("heading_weight", heading_weight),
             ("avoid_weight", avoid_weight),
         ):
@@ -254,6 +273,9 @@ class ValueIterationExplorer:
             f"lookahead_cells must be an int >= 1, got {lookahead_cells!r}",
         )
         self.replan_interval_s = float(replan_interval_s)
+        self.tight_clearance_m = min(float(tight_clearance_m), float(clearance_m))
+        self.confirm_complete_s = float(confirm_complete_s)
+        self.sticky_echoes = bool(sticky_echoes)
         self.replan_new_cells = int(replan_new_cells)
         self.min_replan_gap_s = float(min_replan_gap_s)
         self.clearance_m = float(clearance_m)
@@ -266,19 +288,29 @@ class ValueIterationExplorer:
         self.goal_dwell_s = float(goal_dwell_s)
         self.stuck_timeout_s = float(stuck_timeout_s)
         self.drive = DriveParams(speed_fraction=speed_fraction, turn_gain_per_s=turn_gain_per_s)
+        self.tight_drive = DriveParams(
+            speed_fraction=speed_fraction * min(1.0, tight_speed_fraction),
+            turn_gain_per_s=turn_gain_per_s,
+        )
         self._robot = None
+        self._clear()
 
     # -- protocol -------------------------------------------------------------------------
     def reset(self, robot: Any) -> None:
         """Forget the plan and counters; remember the robot."""
         self._robot = robot
         self._geometry = sonar_geometry(robot)
+        self._clear()
+
+    def _clear(self) -> None:
         self._field: CostField | None = None
         self._ignored: np.ndarray | None = None
         self._next_replan_s = -math.inf
         self._last_replan_s = -math.inf
         self._dwell_since: float | None = None
         self._known_at_plan = 0
+        self._tight = False
+        self._complete_since: float | None = None
         self._monitor = ProgressMonitor()
         self._status = ExplorerStatus()
         self._decisions = 0
@@ -302,18 +334,19 @@ class ValueIterationExplorer:
         u = (pose.x_m - ox) / res
         v = rows - (pose.y_m - oy) / res
         geom = self._geometry
-        self._hit_count += _mark_echoes(
-            self._hits,
-            obs.ranges_m,
-            geom.cos_a,
-            geom.sin_a,
-            pose.theta_rad,
-            u,
-            v,
-            self._robot_cells,
-            res,
-            geom.range_m,
-        )
+        if self.sticky_echoes:
+            self._hit_count += _mark_echoes(
+                self._hits,
+                obs.ranges_m,
+                geom.cos_a,
+                geom.sin_a,
+                pose.theta_rad,
+                u,
+                v,
+                self._robot_cells,
+                res,
+                geom.range_m,
+            )
         known = grid.known_count()
         if t >= self._next_replan_s or (
             known - self._known_at_plan >= self.replan_new_cells
@@ -347,6 +380,9 @@ class ValueIterationExplorer:
                 return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
         else:
             self._dwell_since = None
+        if state == 3 and self._complete_since is not None:
+            # Nothing reachable: look around once more before declaring the arena explored.
+            return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
         theta = pose.theta_rad
         ct = math.cos(theta)
         st = math.sin(theta)
@@ -364,7 +400,8 @@ class ValueIterationExplorer:
         dx += self.avoid_weight * (ax * ct - ay * st)
         dy += self.avoid_weight * (ax * st + ay * ct)
         desired = math.atan2(dy, dx) if (dx != 0.0 or dy != 0.0) else theta
-        return heading_command(theta, desired, self._robot, self.drive, front_m=front)
+        drive = self.tight_drive if self._tight else self.drive
+        return heading_command(theta, desired, self._robot, drive, front_m=front)
 
     @property
     def status(self) -> ExplorerStatus:
@@ -407,7 +444,10 @@ class ValueIterationExplorer:
         res = frame.resolution_m
         self._frame_params = (frame.origin_xy_m[0], frame.origin_xy_m[1], res, frame.rows)
         self._body_cells = (self._robot.body_radius_m + self.clearance_m) / res
-        self._goal_cells = self._body_cells + self.goal_reach_m / res
+        self._tight_cells = (self._robot.body_radius_m + self.tight_clearance_m) / res
+        # At least a cell and a half beyond the body: a goal disc no wider than the erosion
+        # would hold no configuration-space cell at all.
+        self._goal_cells = self._body_cells + max(self.goal_reach_m / res, 1.5)
         self._search_cells = math.ceil(self._body_cells) + 1
         self._ignored = np.zeros(frame.shape, dtype=bool)
         self._hits = np.zeros(frame.shape, dtype=bool)
@@ -426,13 +466,11 @@ class ValueIterationExplorer:
         # thresholds (just in front of a wall) would otherwise blink in and out of the
         # frontier and send the robot back and forth.
         np.logical_or(self._ignored, ~unknown, out=self._ignored)
-        field = self._compute(free, unknown, occupied)
-        _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
+        field, here, state = self._plan(free, unknown, occupied, u, v)
         dwell = self._dwell_since
         if state == 2 and dwell is not None and t - dwell >= self.goal_dwell_s:
             self._give_up_near(field, u, v)
-            field = self._compute(free, unknown, occupied)
-            _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
+            field, here, state = self._plan(free, unknown, occupied, u, v)
             self._dwell_since = None
         self._field = field
         self._planning_wall_s += time.perf_counter() - wall0
@@ -442,22 +480,47 @@ class ValueIterationExplorer:
         self._known_at_plan = grid.known_count()
         known = self._known_at_plan + self._hit_count
         self._monitor = observe_progress(self._monitor, t, known, here)
-        # Complete when the robot's component of configuration space holds no goal, or, if
-        # the robot is not near configuration space at all, when no goal exists anywhere.
-        if state == 3 or (state == 0 and not field.goal.any()):
-            self._status = ExplorerStatus("complete", self._complete_reason(field))
-        elif t - self._monitor.last_progress_s >= self.stuck_timeout_s:
+        # Complete when the robot's component of configuration space holds no goal. A robot
+        # not (yet) near configuration space (the first scans, a tight spot) cannot tell:
+        # it moves on by heading and avoidance until the map around it is known.
+        if state == 3:
+            if self._complete_since is None:
+                self._complete_since = t
+            elif t - self._complete_since >= self.confirm_complete_s:
+                self._status = ExplorerStatus("complete", self._complete_reason(field))
+            return
+        self._complete_since = None
+        if t - self._monitor.last_progress_s >= self.stuck_timeout_s:
             self._status = ExplorerStatus(
                 "stuck",
                 f"no progress for {self.stuck_timeout_s:g} s: the known map did not grow "
                 "and the robot got no nearer its goal",
             )
 
-    def _compute(self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray) -> CostField:
+    def _plan(
+        self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray, u: float, v: float
+    ) -> tuple[CostField, float, int]:
+        """The nominal field, or the tight one when only that reaches a goal from here."""
+        field = self._compute(free, unknown, occupied, self._body_cells)
+        _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
+        self._tight = False
+        if state in (0, 3) and self._tight_cells < self._body_cells:
+            tight = self._compute(free, unknown, occupied, self._tight_cells)
+            _, _, t_here, t_state = _descend(
+                tight.cost, tight.passable, u, v, 1, self._search_cells
+            )
+            if t_state in (1, 2) or (state == 0 and t_state == 3):
+                self._tight = t_state in (1, 2)
+                return tight, t_here, t_state
+        return field, here, state
+
+    def _compute(
+        self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray, body_cells: float
+    ) -> CostField:
         field = cost_to_unexplored(
             free,
             unknown,
-            body_radius_cells=self._body_cells,
+            body_radius_cells=body_cells,
             goal_radius_cells=self._goal_cells,
             occupied=occupied,
             ignored=self._ignored,
