@@ -40,6 +40,7 @@ from toponav.errors import InvalidParameterError
 
 __all__ = [
     "cast_ray",
+    "cast_ray_cell_kernel",
     "cast_ray_flat_kernel",
     "cast_ray_kernel",
     "cast_ray_padded_kernel",
@@ -157,26 +158,18 @@ def pad_blocked(blocked: ArrayLike) -> NDArray[np.bool_]:
 
 
 @njit(cache=True)
-def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
-    """:func:`cast_ray_kernel` on a flattened :func:`pad_blocked` raster, no bounds checks.
+def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """The traversal of :func:`cast_ray_flat_kernel` from a known free start cell.
 
-    ``flat = padded.reshape(-1)``, ``stride = padded.shape[1]``, ``n_rows_padded =
-    padded.shape[0]``; coordinates are those of the *unpadded* raster. Same traversal and
-    results as :func:`cast_ray_kernel`, with a third of its per-ray overhead: the inner loop
-    of the sonar ring, which flattens once per scan.
+    ``idx`` is the start cell's index in the flattened padded raster and ``(frac_u, frac_v)``
+    the start point's offset inside it: the sonar ring finds them once per sonar and casts
+    all rays of the cone from there.
     """
-    col = math.floor(u0)
-    row = math.floor(v0)
-    if row < -1 or col < -1 or row > n_rows_padded - 2 or col > stride - 2:
-        return 0.0, 0.0, 0.0
-    idx = (row + 1) * stride + col + 1
-    if flat[idx]:
-        return 0.0, 0.0, 0.0
     inf = math.inf
     if dir_u != 0.0:
         inv_u = 1.0 / dir_u
         step_u = 1 if dir_u > 0.0 else -1
-        t_max_u = ((col + 1.0 if dir_u > 0.0 else col) - u0) * inv_u
+        t_max_u = ((1.0 - frac_u) if dir_u > 0.0 else -frac_u) * inv_u
         t_delta_u = abs(inv_u)
     else:
         step_u = 0
@@ -185,7 +178,7 @@ def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_
     if dir_v != 0.0:
         inv_v = 1.0 / dir_v
         step_v = stride if dir_v > 0.0 else -stride
-        t_max_v = ((row + 1.0 if dir_v > 0.0 else row) - v0) * inv_v
+        t_max_v = ((1.0 - frac_v) if dir_v > 0.0 else -frac_v) * inv_v
         t_delta_v = abs(inv_v)
     else:
         step_v = 0
@@ -225,6 +218,27 @@ def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_
             t_max_v += t_delta_v
             if side_u or flat[idx]:
                 return t, -step_u * 0.7071067811865476, nv * 0.7071067811865476
+
+
+@njit(cache=True)
+def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """:func:`cast_ray_kernel` on a flattened :func:`pad_blocked` raster, no bounds checks.
+
+    ``flat = padded.reshape(-1)``, ``stride = padded.shape[1]``, ``n_rows_padded =
+    padded.shape[0]``; coordinates are those of the *unpadded* raster. Same traversal and
+    results as :func:`cast_ray_kernel`, with a third of its per-ray overhead: the inner loop
+    of the sonar ring, which flattens once per scan.
+    """
+    col = math.floor(u0)
+    row = math.floor(v0)
+    if row < -1 or col < -1 or row > n_rows_padded - 2 or col > stride - 2:
+        return 0.0, 0.0, 0.0
+    idx = (row + 1) * stride + col + 1
+    if flat[idx]:
+        return 0.0, 0.0, 0.0
+    return cast_ray_cell_kernel(
+        flat, stride, idx, u0 - col, v0 - row, dir_u, dir_v, max_t
+    )
 
 
 @njit(cache=True)

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
-from toponav.raycast import cast_ray_flat_kernel, pad_blocked
+from toponav.raycast import cast_ray_cell_kernel, pad_blocked
 from toponav.robot import RobotSpec
 from toponav.types import Pose
 from toponav.world.core import World
@@ -165,7 +165,6 @@ def ring_kernel(  # noqa: PLR0917
     cols = padded.shape[1] - 2
     flat = padded.reshape(padded.shape[0] * padded.shape[1])
     stride = padded.shape[1]
-    n_rows_padded = padded.shape[0]
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
     for k in range(geometry.shape[0]):
@@ -174,15 +173,25 @@ def ring_kernel(  # noqa: PLR0917
         my = geometry[k, 0, 0] * sin_th + geometry[k, 0, 1] * cos_th
         su = u_c + body_cells * mx
         sv = v_c - body_cells * my
+        # The start cell is shared by the cone's rays: locate it once.
+        col = math.floor(su)
+        row = math.floor(sv)
+        n_rays = geometry.shape[1]
+        idx = (row + 1) * stride + col + 1
         best = range_cells
-        for j in range(1, geometry.shape[1]):
+        if row < -1 or col < -1 or row > rows or col > cols or flat[idx]:
+            best = 0.0  # sensor on a blocked cell (the body touches a wall): echo at 0
+            n_rays = 1
+        frac_u = su - col
+        frac_v = sv - row
+        for j in range(1, n_rays):
             dx = geometry[k, j, 0] * cos_th - geometry[k, j, 1] * sin_th
             dy = geometry[k, j, 0] * sin_th + geometry[k, j, 1] * cos_th
             du = dx
             dv = -dy
             # Exact traversal, bounded by the best echo so far (sphere-tracing jumps on a
             # distance field were tried and measured slower in the paper's cramped arenas).
-            t, nu, nv = cast_ray_flat_kernel(flat, stride, n_rows_padded, su, sv, du, dv, best)
+            t, nu, nv = cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, du, dv, best)
             if t >= best:
                 continue
             if use_rule and t > 0.0:
