@@ -224,6 +224,10 @@ def test_parameters_are_validated():
         Simulator(world, KHEPERA, dt_s=0.0)
     with pytest.raises(InvalidParameterError, match="world"):
         Simulator(np.zeros((3, 3)), KHEPERA)
+    with pytest.raises(InvalidParameterError, match="seed"):
+        Simulator(world, KHEPERA, seed="abc")
+    with pytest.raises(InvalidParameterError, match="seed"):
+        Simulator(world, KHEPERA).reset(seed=-1, start=Pose(0.5, 0.5, 0.0))
     sim = Simulator(world, "khepera")
     sim.reset(start=Pose(0.5, 0.5, 0.0))
     with pytest.raises(InvalidParameterError, match="finite"):

@@ -181,6 +181,15 @@ def _step_kernel(  # noqa: PLR0917
     return x, y, theta, collided
 
 
+def _check_seed(seed: object) -> int | None:
+    """The seed as an int (or None); anything else is named in the error."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidParameterError(f"seed must be a non-negative int or None, got {seed!r}")
+    return int(seed)
+
+
 def _plain_frozen(cls: type) -> bool:
     """Whether instances of a frozen dataclass can be filled through ``__dict__``."""
     return not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
@@ -262,7 +271,7 @@ class Simulator:
         self._sigma = float(normal_sigma_cells)
         self._ring = SonarRing.from_robot(self._robot)
         self._geometry = np.ascontiguousarray(self._ring.geometry)
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(_check_seed(seed))
         self._noise = np.zeros((_NOISE_BLOCK, self._ring.count))
         self._noise_row = _NOISE_BLOCK
         self._state = np.zeros(4)
@@ -353,7 +362,7 @@ class Simulator:
             If the body at ``start`` overlaps an occupied cell or leaves the map.
         """
         if seed is not None:
-            self._rng = np.random.default_rng(seed)
+            self._rng = np.random.default_rng(_check_seed(seed))
             self._noise_row = _NOISE_BLOCK
         if start is None:
             start = sample_start_pose(self._world, self._robot.body_radius_m, self._rng)
