@@ -1,8 +1,9 @@
 """Tiny literal maps ('.' free, '#' occupied) with their exact expected graph sizes.
 
 Each entry: the map, and the (nodes, edges) that :func:`toponav.topology.build_graph` must give
-with its defaults at 0.1 m per cell (LIMIT 0.2 m, spurs up to 0.3 m or 1.5 half-widths pruned,
-components under 9 cells dropped), plus the raw chain counts (nodes, chains) of Algorithm 2.
+with its defaults at 0.1 m per cell (LIMIT 0.2 m; spurs up to 0.3 m, or up to twice the drop in
+half-width from junction to tip, pruned; components under 9 cells dropped), plus the raw chain
+counts (nodes, chains) of Algorithm 2.
 """
 
 from __future__ import annotations

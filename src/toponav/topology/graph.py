@@ -122,7 +122,7 @@ def build_graph(
     prune_length_m: float | None = None,
     method: str = "rosin-west",
     clearance_m: float = 0.0,
-    spur_clearance_ratio: float = 1.5,
+    spur_clearance_ratio: float = 2.0,
     unknown_margin_m: float | None = None,
     min_component_m2: float | None = None,
 ) -> TopoGraph:
@@ -147,7 +147,8 @@ def build_graph(
     clearance_m : float
         Shrink the free space by a disc of this radius first (the robot's body); 0 keeps it.
     spur_clearance_ratio : float
-        Spurs no longer than this many corridor half-widths (at their junction) are removed.
+        Spurs no longer than this many times (half-width at the junction - half-width at the
+        tip) are removed: 2.0 removes branches into corners of 60 degrees or more.
     unknown_margin_m : float, optional
         Distance kept between leaf tips and unknown cells. Default 2 cells.
     min_component_m2 : float, optional
@@ -178,7 +179,7 @@ def build_graph(
         raise InvalidParameterError(f"split_limit_m must be > 0 metres, got {split_limit_m!r}")
     prune_m = _metres("prune_length_m", prune_length_m, 3 * res)
     clear_m = _metres("clearance_m", clearance_m, 0.0)
-    ratio = _metres("spur_clearance_ratio", spur_clearance_ratio, 1.5)
+    ratio = _metres("spur_clearance_ratio", spur_clearance_ratio, 2.0)
     margin_m = _metres("unknown_margin_m", unknown_margin_m, 2 * res)
     min_m2 = _metres("min_component_m2", min_component_m2, 9 * res * res)
 

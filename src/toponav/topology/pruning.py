@@ -6,9 +6,11 @@ chains (pixel paths) *before* splitting, so that two chains joined at a former j
 re-split, and every final segment is checked against the free space.
 
 - **Spurs**: a chain from an end node (degree 1) to a junction (degree >= 3) is removed when it
-  is no longer than ``prune_length_m`` or than ``spur_clearance_ratio`` times the corridor
-  half-width at its junction (the exact Euclidean distance from the junction to the nearest
-  blocked cell). Those are the branches thinning grows toward wall bumps and room corners.
+  is no longer than ``prune_length_m``, or than ``spur_clearance_ratio`` times the difference
+  of the corridor half-widths (exact Euclidean distance to the nearest blocked cell) at its
+  junction and at its tip. A branch into a corner of angle ``a`` has length
+  ``(h_junction - h_tip) / sin(a / 2)`` (1.41x for a right angle), a branch into a wall bump
+  less; a real side corridor keeps its half-width to its end and is never cut this way.
   All spurs of a round go at once; junctions left with two chains are merged away; rounds
   repeat until nothing changes.
 - **Unknown**: the tip of a chain ending in an end node is cut back to the first pixel at least
@@ -201,6 +203,7 @@ def prune_spurs(
     for _ in range(max_rounds):
         spurs = []
         junctions = []
+        tips = []
         deg = {n: len(inc) for n, inc in g.incident.items()}
         for eid, (a, b, path) in g.edges.items():
             if a == b:
@@ -209,16 +212,21 @@ def prune_spurs(
             if da == 1 and db >= 3:
                 spurs.append((eid, a, b, path))
                 junctions.append(g.node_rc[b])
+                tips.append(g.node_rc[a])
             elif db == 1 and da >= 3:
                 spurs.append((eid, b, a, path))
                 junctions.append(g.node_rc[a])
+                tips.append(g.node_rc[b])
         if not spurs:
             break
-        clearance = clearance_cells(blocked, np.array(junctions), border=True)
+        half = clearance_cells(blocked, np.array(junctions + tips), border=True)
+        # How far the junction's disc reaches beyond the tip's: a spur no longer than
+        # ``ratio`` times that only runs into a corner or a bump the disc already explains.
+        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0)
         cut = [
             (eid, tip)
-            for (eid, tip, _, path), half in zip(spurs, clearance, strict=True)
-            if path_length_cells(path) <= max(prune_length_cells, spur_clearance_ratio * half)
+            for (eid, tip, _, path), r in zip(spurs, reach, strict=True)
+            if path_length_cells(path) <= max(prune_length_cells, spur_clearance_ratio * r)
         ]
         if not cut:
             break
