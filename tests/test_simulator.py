@@ -268,6 +268,15 @@ def test_replace_world_closes_a_door():
     for _ in range(200):
         obs = sim.step(Command(0.075, 0.0))
     assert obs.pose.x_m > 0.7
+    # A door closing onto the robot: the overlap is reported, translation refused.
+    x_now = obs.pose.x_m
+    shut = occ.copy()
+    shut[:, round(x_now * 100) - 1 : round(x_now * 100) + 1] = True
+    sim.replace_world(World("shut", shut, GridFrame(occ.shape, RES)))
+    assert not sim.body_is_clear()
+    obs = sim.step(Command(0.075, 0.0))
+    assert obs.collided
+    assert obs.pose.x_m == x_now
     other = World("other", occ, GridFrame(occ.shape, 0.02))
     with pytest.raises(InvalidParameterError, match="same frame"):
         sim.replace_world(other)

@@ -316,9 +316,10 @@ class Simulator:
         """Swap the ground truth for one with the same frame (a door closes mid-run).
 
         The distance field and normals are rebuilt; the pose, clock and counters are kept.
-        If the body now overlaps an occupied cell that is the caller's problem: every
-        translating step is then cut short until a move ends clear (see
-        :meth:`body_is_clear`); turning in place always works.
+        If the body now overlaps an occupied cell that is the caller's problem (check
+        :meth:`body_is_clear`): a translation is then refused (``collided``) unless its
+        first quarter-cell sub-step already ends clear, so a robot buried deeper than that
+        stays put; turning in place always works.
 
         Parameters
         ----------
