@@ -78,6 +78,9 @@ def _chain_kernel(img, step):
         deg[pix[i]] = _reduced(img, pix[i], step, nb)
     node_of = np.full(n, -1, np.int32)
     parent = np.full(n, -1, np.int64)
+    route_from = np.empty(n_pix + 1, np.int64)
+    route_to = np.empty(n_pix + 1, np.int64)
+    n_route = 0
     node_rep = np.empty(n_pix + 1, np.int64)
     node_kind = np.empty(n_pix + 1, np.int8)
     n_nodes = 0
@@ -138,6 +141,9 @@ def _chain_kernel(img, step):
                 h = g + _DR[k] * step + _DC[k]
                 if node_of[h] == n_nodes and parent[h] < 0:
                     parent[h] = g
+                    route_from[n_route] = h
+                    route_to[n_route] = g
+                    n_route += 1
                     stack[top] = h
                     top += 1
         n_nodes += 1
@@ -221,7 +227,8 @@ def _chain_kernel(img, step):
         n_nodes += 1
     return (
         node_of,
-        parent,
+        route_from[:n_route].copy(),
+        route_to[:n_route].copy(),
         node_rep[:n_nodes].copy(),
         node_kind[:n_nodes].copy(),
         chain_pix[:used].copy(),
@@ -243,10 +250,9 @@ class Chains:
         ``KIND_END``, ``KIND_JUNCTION`` or ``KIND_RING`` (names in ``KIND_NAMES``).
     node_label : ndarray of int32, shape (rows, cols)
         Node id of every node pixel (all pixels of a junction cluster), ``-1`` elsewhere.
-    node_route : ndarray of int64, shape (rows, cols)
-        For a junction-cluster pixel, the flat index ``row * cols + col`` of the next pixel on
-        its route (inside the cluster) to the node's representative, which points to itself;
-        ``-1`` elsewhere.
+    node_route : dict
+        For each junction-cluster pixel ``(row, col)`` other than a representative, the next
+        pixel on its route inside the cluster to the node's representative.
     src, dst : ndarray of int, shape (M,)
         End nodes of each chain (equal for a self-loop).
     paths : tuple of ndarray, each shape (K, 2)
@@ -257,7 +263,7 @@ class Chains:
     node_rc: NDArray[np.int64]
     node_kind: NDArray[np.int8]
     node_label: NDArray[np.int32]
-    node_route: NDArray[np.int64]
+    node_route: dict
     src: NDArray[np.int64]
     dst: NDArray[np.int64]
     paths: tuple[NDArray[np.int64], ...]
@@ -274,12 +280,11 @@ class Chains:
 
     def route_to_node(self, row: int, col: int) -> NDArray[np.int64]:
         """Pixels ``[row, col]`` from a node pixel to its node's representative (inclusive)."""
-        cols = self.node_label.shape[1]
         out = [(row, col)]
-        f = int(self.node_route[row, col])
-        while f >= 0 and (f // cols, f % cols) != out[-1]:
-            out.append((f // cols, f % cols))
-            f = int(self.node_route[f // cols, f % cols])
+        nxt = self.node_route.get(out[-1])
+        while nxt is not None:
+            out.append(nxt)
+            nxt = self.node_route.get(nxt)
         return np.array(out, np.int64)
 
 
@@ -313,13 +318,16 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
     padded = np.zeros((rows + 2, cols + 2), np.uint8)
     padded[1:-1, 1:-1] = arr
     step = cols + 2
-    node_of, parent, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(padded.reshape(-1), step)
+    node_of, r_from, r_to, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(
+        padded.reshape(-1), step
+    )
     node_rc = np.stack([rep // step - 1, rep % step - 1], axis=1).astype(np.int64)
     rc = np.stack([cpix // step - 1, cpix % step - 1], axis=1).astype(np.int64)
     paths = tuple(rc[coff[i] : coff[i + 1]] for i in range(len(csrc)))
     label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
-    par = parent.reshape(rows + 2, cols + 2)[1:-1, 1:-1]
-    route = np.where(par >= 0, (par // step - 1) * cols + (par % step - 1), -1)
+    a = np.stack([r_from // step - 1, r_from % step - 1], 1).tolist()
+    b = np.stack([r_to // step - 1, r_to % step - 1], 1).tolist()
+    route = {tuple(x): tuple(y) for x, y in zip(a, b, strict=True)}
     return Chains(
         node_rc=node_rc.reshape(-1, 2),
         node_kind=kind,

@@ -267,19 +267,20 @@ def _assemble(  # noqa: PLR0917
         k = max_deviation_index(piece)
         if k < 0:
             return  # no pixel to split at: the existing straight edge already covers it
-        w = len(g)
-        _add_node(g, w, tuple(piece[k]), "split", frame)
+        w = _new_split(g, piece[k], frame)
         for a, b, part in ((u, w, piece[: k + 1]), (w, v, piece[k:])):
             cuts = split_paths([part], blocked, limit_cells=limit_cells, method=method)[0]
-            chain_nodes = [a] + [_new_split(g, part[i], frame) for i in cuts[1:-1]] + [b]
-            for j in range(len(cuts) - 1):
-                add_piece(chain_nodes[j], chain_nodes[j + 1], part[cuts[j] : cuts[j + 1] + 1])
+            add_polyline(a, b, part, cuts)
+
+    def add_polyline(a: int, b: int, path: NDArray[np.int64], cuts: NDArray[np.int64]) -> None:
+        chain_nodes = [a] + [_new_split(g, path[i], frame) for i in cuts[1:-1].tolist()] + [b]
+        bounds = cuts.tolist()
+        for j in range(len(bounds) - 1):
+            add_piece(chain_nodes[j], chain_nodes[j + 1], path[bounds[j] : bounds[j + 1] + 1])
 
     for e, cuts in zip(eids, vertices, strict=True):
         a, b, path = cg.edges[e]
-        chain_nodes = [ids[a]] + [_new_split(g, path[i], frame) for i in cuts[1:-1]] + [ids[b]]
-        for j in range(len(cuts) - 1):
-            add_piece(chain_nodes[j], chain_nodes[j + 1], path[cuts[j] : cuts[j + 1] + 1])
+        add_polyline(ids[a], ids[b], path, cuts)
     return g
 
 

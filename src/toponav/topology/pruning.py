@@ -166,9 +166,14 @@ class ChainGraph:
         a, _, path = self.edges[eid]
         return path if a == start else path[::-1]
 
-    def merge_degree_two(self) -> None:
-        """Join the two chains of every node with exactly two distinct chains."""
-        for n in sorted(self.node_rc):
+    def merge_degree_two(self, candidates: set[int] | None = None) -> None:
+        """Join the two chains of every node with exactly two distinct chains.
+
+        Only ``candidates`` (default: every node) are looked at; a merge can only create a
+        new degree-2 node at the far ends, which are not degree 2 themselves after it.
+        """
+        todo = sorted(self.node_rc) if candidates is None else sorted(candidates)
+        for n in todo:
             inc = self.incident.get(n)
             if inc is None or len(inc) != 2 or inc[0] == inc[1]:
                 continue
@@ -230,11 +235,14 @@ def prune_spurs(
         ]
         if not cut:
             break
+        touched = set()
         for eid, tip in cut:
+            touched.add(g.other(eid, tip))
             g.remove_edge(eid)
             g.remove_node(tip)
+        # The first round looks at every node (chaining can leave a junction with two chains).
+        g.merge_degree_two(touched if removed else None)
         removed += len(cut)
-        g.merge_degree_two()
     return removed
 
 
@@ -245,42 +253,45 @@ def prune_unknown(
     if not unknown.any():
         return 0
     changes = 0
+    cap = margin_cells + 1.0
     for _ in range(max_rounds):
         changed = False
-        for eid in sorted(g.edges):
-            if eid not in g.edges:
+        leaves = [n for n, inc in g.incident.items() if len(inc) == 1]
+        if leaves:
+            tip_rc = np.array([g.node_rc[n] for n in leaves], np.int64)
+            near = clearance_cells(unknown, tip_rc, border=False, cap_cells=cap) < margin_cells
+            leaves = [n for n, close in zip(leaves, near.tolist(), strict=True) if close]
+        for tip in leaves:
+            inc = g.incident.get(tip)
+            if inc is None or len(inc) != 1:
                 continue
-            a, b, _ = g.edges[eid]
-            if a == b:
+            eid = inc[0]
+            base = g.other(eid, tip)
+            if base == tip:
                 continue
-            for tip, base in ((a, b), (b, a)):
-                if eid not in g.edges or g.degree(tip) != 1:
-                    continue
-                path = g.oriented(eid, tip)
-                dist = clearance_cells(unknown, path, border=False, cap_cells=margin_cells + 1)
-                if dist[0] >= margin_cells:
-                    continue
-                far = np.flatnonzero(dist >= margin_cells)
-                changed = True
-                changes += 1
-                g.remove_edge(eid)
-                if len(far):
-                    # Move the tip node back to the first pixel far enough from unknown.
-                    k = int(far[0])
-                    g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
-                    if k < len(path) - 1:
-                        g.add_edge(tip, base, path[k:])
-                    elif g.degree(base) == 0:
-                        g.remove_node(base)  # the tip moved onto the base node
-                    else:
-                        g.remove_node(tip)
-                elif g.degree(base) >= 1:
-                    g.remove_node(tip)
+            path = g.oriented(eid, tip)
+            dist = clearance_cells(unknown, path, border=False, cap_cells=cap)
+            far = np.flatnonzero(dist >= margin_cells)
+            changed = True
+            changes += 1
+            g.remove_edge(eid)
+            if len(far):
+                # Move the tip node back to the first pixel far enough from unknown.
+                k = int(far[0])
+                g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
+                if k < len(path) - 1:
+                    g.add_edge(tip, base, path[k:])
+                elif g.degree(base) == 0:
+                    g.remove_node(base)  # the tip moved onto the base node
                 else:
-                    # The component's only chain: keep its pixel farthest from the unknown.
-                    k = int(np.argmax(dist))
-                    g.remove_node(base)
-                    g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
+                    g.remove_node(tip)
+            elif g.degree(base) >= 1:
+                g.remove_node(tip)
+            else:
+                # The component's only chain: keep its pixel farthest from the unknown.
+                k = int(np.argmax(dist))
+                g.remove_node(base)
+                g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
         g.merge_degree_two()
         if not changed:
             break
