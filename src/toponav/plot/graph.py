@@ -112,18 +112,7 @@ def plot_topology(
                                c=st["color"], marker=st["marker"], zorder=3, linewidths=0)
     # Final graph: the straight segments the robot drives, nodes by kind.
     ax = axes[0, 2]
-    lines = [
-        [(g.nodes[u]["col"], g.nodes[u]["row"]), (g.nodes[v]["col"], g.nodes[v]["row"])]
-        for u, v in g.edges()
-    ]
-    ax.add_collection(LineCollection(lines, colors="#ff7f0e", linewidths=1.8, zorder=2))
-    for kind in NODE_ORDER:
-        pts = [(a["col"], a["row"]) for _, a in g.nodes(data=True) if a["kind"] == kind]
-        if pts:
-            arr = np.array(pts, float)
-            st = _KIND_STYLE[kind]
-            ax.scatter(arr[:, 0], arr[:, 1], s=size, c=st["color"], marker=st["marker"],
-                       zorder=3, linewidths=0)
+    _draw_graph(ax, g, size)
     handles = [
         Line2D([], [], color=_KIND_STYLE[k]["color"], marker=_KIND_STYLE[k]["marker"],
                linestyle="", label=k)
@@ -145,3 +134,73 @@ def plot_topology(
 
 
 NODE_ORDER = ("junction", "end", "split")
+
+
+def _draw_graph(ax: Any, g: Any, size: float) -> None:
+    lines = [
+        [(g.nodes[u]["col"], g.nodes[u]["row"]), (g.nodes[v]["col"], g.nodes[v]["row"])]
+        for u, v in g.edges()
+    ]
+    ax.add_collection(LineCollection(lines, colors="#ff7f0e", linewidths=1.8, zorder=2))
+    for kind in NODE_ORDER:
+        pts = [(a["col"], a["row"]) for _, a in g.nodes(data=True) if a["kind"] == kind]
+        if pts:
+            arr = np.array(pts, float)
+            st = _KIND_STYLE[kind]
+            ax.scatter(arr[:, 0], arr[:, 1], s=size, c=st["color"], marker=st["marker"],
+                       zorder=3, linewidths=0, label=kind)
+
+
+def save_graph_over_grid(
+    topo: Any, grid: Any, path: str | Path, *, truth: Any = None, dpi: int = 130
+) -> Path:
+    """Save the final graph over a learned occupancy grid (what an explorer planned on).
+
+    Parameters
+    ----------
+    topo : TopoGraph
+        The explorer's last graph.
+    grid : OccupancyGrid
+        The learned grid (free / occupied / unknown masks).
+    path : str or Path
+        Output PNG.
+    truth : World, optional
+        Ground truth; its obstacles are outlined for comparison.
+    dpi : int
+        Resolution of the saved picture.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    free = np.asarray(grid.free_mask(), bool)
+    occupied = np.asarray(grid.occupied_mask(), bool)
+    rgb = np.empty((*free.shape, 3), np.float32)
+    rgb[...] = (0.78, 0.80, 0.86)  # unknown
+    rgb[free] = (1.0, 1.0, 1.0)
+    rgb[occupied] = (0.30, 0.30, 0.32)
+    rows, cols = free.shape
+    fig, ax = plt.subplots(figsize=(7.0, 7.0 * rows / max(cols, 1) + 0.6))
+    ax.imshow(rgb, interpolation="nearest")
+    if truth is not None and getattr(truth, "occupied", None) is not None:
+        ax.contour(np.asarray(truth.occupied, float), levels=[0.5], colors="#8c564b",
+                   linewidths=0.6)
+    sk = np.asarray(topo.skeleton)
+    over = np.zeros((*sk.shape, 4), np.float32)
+    over[sk] = (0.4, 0.4, 0.4, 0.8)
+    ax.imshow(over, interpolation="nearest")
+    g = topo.graph
+    _draw_graph(ax, g, _marker_size(g.number_of_nodes(), free.shape))
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_xlim(-0.5, cols - 0.5)
+    ax.set_ylim(rows - 0.5, -0.5)
+    ax.set_title(f"graph over the learned grid: {g.number_of_nodes()} nodes, "
+                 f"{g.number_of_edges()} edges", fontsize=9)
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
