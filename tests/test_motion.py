@@ -15,6 +15,7 @@ from toponav.explore.motion import (
     limit_command,
     normal_move,
     sonar_travel_m,
+    swept_travel_m,
 )
 from toponav.robot import load_robot
 from toponav.types import Command, Pose
@@ -122,3 +123,14 @@ def test_normal_move_steers_away_from_a_near_side_wall():
     assert turn == 0
     assert cmd.v_mps > 0
     assert cmd.omega_radps < 0  # wall on the left: turn right
+
+
+def test_swept_corridor_ignores_door_jambs_but_not_a_wall_ahead():
+    # Sonars 3 and 21 (45 degrees left and right) see jambs 2 cm away: off the corridor.
+    jambs = _ranges(s3=0.02, s21=0.02)
+    assert swept_travel_m(jambs, GEOM, ROBOT.body_radius_m, 0.004) == math.inf
+    _, _, event = _step([(0.8, 0.5)], Pose(0.5, 0.5, 0.0), jambs)
+    assert event == "driving"
+    # A wall 2 cm ahead: touched after 2 cm minus the corridor's rounding.
+    ahead = swept_travel_m(_ranges(s0=0.02), GEOM, ROBOT.body_radius_m, 0.0)
+    assert ahead == pytest.approx(0.02)

@@ -30,6 +30,7 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
+from skimage.graph import MCP_Geometric
 
 from toponav.frame import GridFrame
 from toponav.raycast import segment_is_clear
@@ -240,6 +241,65 @@ def join_candidates(
     return links
 
 
+def join_by_grid_path(
+    xy_m: tuple[float, float],
+    node_ids: list,
+    node_xy_m: NDArray[np.float64],
+    config_free: NDArray[np.bool_],
+    frame: GridFrame,
+) -> tuple[object, float, tuple[tuple[float, float], ...]] | None:
+    """Join a point to the graph through configuration space when no straight line is clear.
+
+    The graph is pruned back from unexplored space (Szabo 3.3), so a frontier just through a
+    door often has no node in straight sight. A minimum-cost grid path (8-connected,
+    ``skimage.graph.MCP_Geometric``) through configuration space reaches the nearest node;
+    it is shortened to straight segments that stay in configuration space ("string
+    pulling", each segment checked by exact traversal).
+
+    Returns
+    -------
+    (node, length_m, via) or None
+        The node, the length of the pulled path, and the corner points between the node and
+        the point, ordered from the node towards the point.
+    """
+    rows, cols = frame.shape
+    r0, c0 = (int(a) for a in frame.world_to_cell(*xy_m))
+    if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
+        return None
+    nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
+    ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
+    ok[ok] = config_free[nr[ok], nc[ok]]
+    if not ok.any():
+        return None
+    mcp = MCP_Geometric(np.where(config_free, 1.0, -1.0))
+    ends = [(int(r), int(c)) for r, c in zip(nr[ok], nc[ok], strict=True)]
+    cumulative, _ = mcp.find_costs([(r0, c0)], ends)
+    costs = np.array([cumulative[e] for e in ends])
+    best = int(np.argmin(costs))
+    if not np.isfinite(costs[best]):
+        return None
+    cells = mcp.traceback(ends[best])  # from the point to the node
+    blocked = ~config_free
+    corners = [cells[0]]
+    i = 0
+    while i < len(cells) - 1:
+        j = len(cells) - 1
+        a = corners[-1]
+        while j > i + 1 and not segment_is_clear(
+            blocked, a[1] + 0.5, a[0] + 0.5, cells[j][1] + 0.5, cells[j][0] + 0.5
+        ):
+            j -= 1
+        corners.append(cells[j])
+        i = j
+    pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners]
+    pts[0] = (float(xy_m[0]), float(xy_m[1]))
+    node = node_ids[int(np.flatnonzero(ok)[best])]
+    pts[-1] = (float(node_xy_m[node_ids.index(node), 0]), float(node_xy_m[node_ids.index(node), 1]))
+    length = sum(math.dist(pts[k], pts[k + 1]) for k in range(len(pts) - 1))
+    via = tuple(reversed(pts[1:-1]))
+    return node, float(length), via
+
+
 def fallback_targets(
     frontier: NDArray[np.bool_],
     config_free: NDArray[np.bool_],
@@ -330,7 +390,8 @@ def plan_path(
         ``{node: unexplored count}`` (:func:`goal_node_scores`).
     extra_goals : dict, optional
         Fallback goals ``{target_id: ((x, y), count, links)}`` with ``links`` from
-        :func:`join_candidates`.
+        :func:`join_candidates`, or ``(node, length_m, via)`` from
+        :func:`join_by_grid_path` (``via``: corner points from the node to the target).
     unknown_bonus_m : float
         Weight of a goal's virtual edge ranges over ``[0, unknown_bonus_m]``, zero for the goal
         with the most unexplored cells: a metric tie-break, not a detour budget.
@@ -347,10 +408,14 @@ def plan_path(
     work.add_node(ROBOT, x=start_xy_m[0], y=start_xy_m[1])
     for node, dist in start_links:
         work.add_edge(ROBOT, node, length_m=dist)
+    via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         work.add_node(target, x=xy[0], y=xy[1])
-        for node, dist in links:
+        for link in links:
+            node, dist = link[0], link[1]
             work.add_edge(target, node, length_m=dist)
+            if len(link) > 2 and link[2]:
+                via_points[(node, target)] = tuple(link[2])
     scores = {**goals, **{t: c for t, (_xy, c, _l) in extra_goals.items()}}
     top = max(scores.values())
     goal_xy = []
@@ -380,7 +445,13 @@ def plan_path(
     for node in nodes:
         length += work.edges[prev, node]["length_m"]
         prev = node
-    waypoints = tuple((float(work.nodes[n]["x"]), float(work.nodes[n]["y"])) for n in nodes)
+    waypoints_list: list[tuple[float, float]] = []
+    prev = ROBOT
+    for n in nodes:
+        waypoints_list.extend(via_points.get((prev, n), ()))
+        waypoints_list.append((float(work.nodes[n]["x"]), float(work.nodes[n]["y"])))
+        prev = n
+    waypoints = tuple(waypoints_list)
     return PlannedPath(
         waypoints_xy_m=waypoints,
         nodes=tuple(nodes),

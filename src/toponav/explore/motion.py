@@ -42,6 +42,7 @@ __all__ = [
     "limit_command",
     "normal_move",
     "sonar_travel_m",
+    "swept_travel_m",
     "wrap_angle",
 ]
 
@@ -76,6 +77,34 @@ def sonar_travel_m(
     return float(np.min(ranges_m[hit] / geometry.cos_a[hit]))
 
 
+def swept_travel_m(
+    ranges_m: NDArray[np.float64],
+    geometry: SonarGeometry,
+    body_radius_m: float,
+    lateral_margin_m: float = 0.0,
+) -> float:
+    """Distance the body can drive straight ahead before touching an echo point.
+
+    Each echo is taken as a point on its sonar's axis at the echo distance from the rim,
+    ``(r + d)(cos phi, sin phi)`` in the robot frame; only points within ``r + margin`` of
+    the line ahead can be touched (the swept corridor of a disc body), after
+    ``x - sqrt(r'^2 - y^2)`` of travel. Unlike :func:`sonar_travel_m` this ignores the jambs
+    of a door the robot drives through, and a wall it drives along.
+    """
+    hit = (ranges_m < geometry.range_m) & (geometry.cos_a > 0.0)
+    if not hit.any():
+        return math.inf
+    reach = body_radius_m + ranges_m[hit]
+    x = reach * geometry.cos_a[hit]
+    y = reach * geometry.sin_a[hit]
+    half = body_radius_m + lateral_margin_m
+    inside = np.abs(y) < half
+    if not inside.any():
+        return math.inf
+    travel = x[inside] - np.sqrt(half * half - y[inside] ** 2)
+    return float(max(np.min(travel), 0.0))
+
+
 @dataclass(frozen=True)
 class FollowParams:
     """Tuning of :func:`follow_step`.
@@ -89,18 +118,18 @@ class FollowParams:
     heading_gain_per_s : float
         Proportional gain from heading error (rad) to turn rate (rad/s).
     block_distance_m : float
-        A sonar echo ahead (within ``block_angle_rad`` of the heading) closer than this,
-        measured as drivable distance (:func:`sonar_travel_m`), and closer than the waypoint,
-        means the path is blocked.
-    block_angle_rad : float
-        Half-angle of the sector of sonars that can block the path.
+        An echo point in the body's swept corridor ahead (:func:`swept_travel_m`) closer
+        than this, and closer than the waypoint, means the path is blocked.
+    block_lateral_margin_m : float
+        Added to the body radius for the width of that corridor (an echo may come from up to
+        half a cone width off the sonar axis).
     """
 
     arrive_tolerance_m: float = 0.012
     turn_in_place_rad: float = 0.3
     heading_gain_per_s: float = 4.0
-    block_distance_m: float = 0.03
-    block_angle_rad: float = math.radians(50.0)
+    block_distance_m: float = 0.02
+    block_lateral_margin_m: float = 0.004
 
 
 def follow_step(
@@ -134,7 +163,9 @@ def follow_step(
         return index, Command(0.0, 0.0), "arrived"
     heading = math.atan2(ty - pose.y_m, tx - pose.x_m)
     if abs(wrap_angle(heading - pose.theta_rad)) <= params.turn_in_place_rad:
-        travel = sonar_travel_m(ranges_m, geometry, max_angle_rad=params.block_angle_rad)
+        travel = swept_travel_m(
+            ranges_m, geometry, robot.body_radius_m, params.block_lateral_margin_m
+        )
         if travel < params.block_distance_m and travel < dist:
             return index, Command(0.0, 0.0), "blocked"
     drive = DriveParams(

@@ -308,12 +308,16 @@ class TopologicalExplorer:
     def __init__(self, **params: Any) -> None:
         self.params = TopologicalParams(**params)
         self._robot: RobotSpec | None = None
+        self._clear()
 
     # -- the Explorer protocol ----------------------------------------------------------------
     def reset(self, robot: RobotSpec) -> None:
         """Forget every plan and counter; ``robot`` is the body being driven."""
         self._robot = robot
         self._geometry = sonar_geometry(robot)
+        self._clear()
+
+    def _clear(self) -> None:
         self._frame = None
         self._status = ExplorerStatus()
         self._mode = "normal"
@@ -410,12 +414,13 @@ class TopologicalExplorer:
         )
 
     def snapshot(self) -> dict[str, Any]:
-        """The last graph, the path being followed and its goal, for pictures."""
+        """The plan for pictures: graph, path, next waypoint index, goal, given-up cells."""
         plan = self._plan
         return {
             "graph": self._graph,
             "path": [] if plan is None else [list(p) for p in plan.path.waypoints_xy_m],
             "goal": None if plan is None else list(plan.path.goal_xy_m),
+            "next_waypoint": 0 if plan is None else plan.index,
             "given_up": None if self._frame is None else self._ignored.copy(),
         }
 
@@ -752,12 +757,19 @@ class TopologicalExplorer:
             sense_radius_m=p.fallback_radius_fraction * self._sense_m,
             min_cells=p.min_goal_cells,
         )
+        grid_joins = 0
         for k, (txy, count) in enumerate(targets):
             tlinks = gn.join_candidates(
                 txy, ids, xy, ~config, frame, max_candidates=p.join_candidates
             )
             if tlinks:
                 extra[("target", k)] = (txy, count, tlinks[:1])
+            elif grid_joins < 3:
+                # Behind a door the pruned graph does not reach: join through C-space.
+                grid_joins += 1
+                joined = gn.join_by_grid_path(txy, ids, xy, config, frame)
+                if joined is not None:
+                    extra[("target", k)] = (txy, count, [joined])
         self._events["fallback_goals"] += len(extra)
         if not links:
             self._no_join = bool(goals or extra)

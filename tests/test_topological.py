@@ -1,0 +1,174 @@
+"""The topological explorer (Szabo 3.4) driving the simulator on small hand-made worlds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from toponav.coverage import coverage
+from toponav.errors import InvalidParameterError
+from toponav.explore.base import Explorer
+from toponav.explore.registry import make_explorer
+from toponav.explore.topological import TopologicalExplorer, TopologicalParams
+from toponav.frame import GridFrame
+from toponav.mapping import OccupancyGrid
+from toponav.robot import load_robot
+from toponav.simulator import Simulator
+from toponav.types import Pose
+from toponav.world.core import World
+from toponav.world.reachability import reachable_free_mask
+
+ROBOT = load_robot("khepera")
+
+
+def _walls(rows: int, cols: int) -> np.ndarray:
+    occ = np.zeros((rows, cols), dtype=bool)
+    occ[:2] = occ[-2:] = True
+    occ[:, :2] = occ[:, -2:] = True
+    return occ
+
+
+def corridor_world() -> World:
+    """A 12 cm corridor with a dead end on the right and a side room through a 12 cm door."""
+    occ = _walls(50, 90)
+    occ[2:22, :] = True  # the corridor is rows 22-33 (12 cm)
+    occ[34:, :] = True
+    occ[22:34, 88:] = True  # dead end
+    # side room above the corridor's left part: rows 4-21, cols 4-40, door cols 20-32
+    occ[4:22, 4:40] = False
+    occ[20:22, 4:20] = True
+    occ[20:22, 32:40] = True
+    return World("corridor", occ, GridFrame(occ.shape, 0.01))
+
+
+def door_world(closed: bool) -> World:
+    """Two rooms joined by a 12 cm door in a wall at x = 0.40-0.42 m."""
+    occ = _walls(40, 80)
+    occ[:, 40:42] = True
+    occ[14:26, 40:42] = closed
+    return World("door", occ, GridFrame(occ.shape, 0.01))
+
+
+def explore(world, start, *, seed=0, max_time_s=900.0, on_step=None, grid=None, **params):
+    sim = Simulator(world, ROBOT, seed=seed)
+    grid = OccupancyGrid(world.frame, ROBOT) if grid is None else grid
+    obs = sim.reset(seed=seed, start=start)
+    grid.update(obs.pose, obs.ranges_m)
+    explorer = TopologicalExplorer(**params)
+    explorer.reset(ROBOT)
+    poses = []
+    while obs.t_s < max_time_s:
+        command = explorer.decide(grid, obs)
+        if explorer.status.done:
+            break
+        if on_step is not None:
+            on_step(sim, explorer, obs)
+        obs = sim.step(command)
+        grid.update(obs.pose, obs.ranges_m)
+        poses.append((obs.pose.x_m, obs.pose.y_m, obs.pose.theta_rad))
+    return sim, grid, explorer, np.array(poses)
+
+
+def test_is_an_explorer_and_registered():
+    explorer = make_explorer("topological", growth_window_s=3.0)
+    assert isinstance(explorer, Explorer)
+    assert isinstance(explorer, TopologicalExplorer)
+    assert explorer.params.growth_window_s == 3.0
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("growth_window_s", 0.0),
+        ("growth_min_cells", -1),
+        ("clearance_margin_m", -0.01),
+        ("min_goal_cells", 0),
+        ("goal_radius_fraction", 1.5),
+    ],
+)
+def test_bad_parameters_name_themselves(name, value):
+    with pytest.raises(InvalidParameterError, match=name):
+        TopologicalParams(**{name: value})
+
+
+def test_nested_parameters_accept_mappings():
+    params = TopologicalParams(
+        follow={"arrive_tolerance_m": 0.02}, normal={"avoid_distance_m": 0.05}
+    )
+    assert params.follow.arrive_tolerance_m == 0.02
+    assert params.normal.avoid_distance_m == 0.05
+
+
+@pytest.mark.slow
+def test_corridor_with_dead_end_and_side_room_is_explored_completely():
+    world = corridor_world()
+    start = Pose(0.80, 0.22, math.pi)  # at the dead end, facing the corridor
+    sim, grid, explorer, poses = explore(world, start)
+    reachable = reachable_free_mask(world, (start.x_m, start.y_m), ROBOT.body_radius_m)
+    report = coverage(grid, world, reachable)
+    assert explorer.status.state == "complete", explorer.status.reason
+    assert "none reachable" in explorer.status.reason
+    assert report.coverage >= 0.97
+    assert sim.collisions == 0
+    # The side room was entered (not just seen from the corridor).
+    assert np.any(poses[:, 1] > 0.30)
+    stats = explorer.stats
+    assert stats.decisions == len(stats.extra["rebuilds"]) >= 1
+    _t_s, nodes, edges = stats.extra["rebuilds"][-1]
+    assert stats.entities["graph_nodes"] == nodes >= 2
+    assert stats.entities["graph_edges"] == edges >= 1
+    assert stats.entities["grid_cells"] > 0
+    snap = explorer.snapshot()
+    assert snap["graph"] is not None
+
+
+@pytest.mark.slow
+def test_same_seed_same_run():
+    world = corridor_world()
+    start = Pose(0.80, 0.22, math.pi)
+    runs = [explore(world, start, seed=3, max_time_s=60.0) for _ in range(2)]
+    (_sim_a, grid_a, ex_a, poses_a), (_sim_b, grid_b, ex_b, poses_b) = runs
+    assert np.array_equal(poses_a, poses_b)
+    assert np.array_equal(grid_a.log_odds, grid_b.log_odds)
+    assert ex_a.stats.extra["rebuilds"] == ex_b.stats.extra["rebuilds"]
+
+
+@pytest.mark.slow
+def test_a_door_closing_under_the_plan_leads_to_a_replan_not_a_collision():
+    open_world, closed_world = door_world(False), door_world(True)
+    # The robot knows both rooms except the far end of the right one: its only goal lies
+    # behind the door, 40 cm away.
+    free = open_world.free.copy()
+    free[:, 62:] = False
+    grid = OccupancyGrid.from_masks(
+        open_world.frame, ROBOT, free=free, occupied=open_world.occupied
+    )
+    start = Pose(0.10, 0.20, math.pi)
+    state = {"closed_at": None}
+
+    def close_door(sim, explorer, obs):
+        if state["closed_at"] is not None:
+            return
+        snap = explorer.snapshot()
+        if any(x > 0.45 for x, _ in snap["path"][snap["next_waypoint"] :]):
+            sim.replace_world(closed_world)
+            state["closed_at"] = obs.t_s
+            state["events_before"] = dict(explorer.stats.extra["events"])
+            state["decisions_before"] = explorer.stats.decisions
+
+    sim, _grid, explorer, poses = explore(
+        open_world, start, grid=grid, on_step=close_door, max_time_s=300.0
+    )
+    assert state["closed_at"] is not None, "the explorer never planned through the door"
+    assert sim.collisions == 0
+    events = explorer.stats.extra["events"]
+    # The closed door was noticed on the way (sonar or grid check) and a new graph was built.
+    assert events["blocked"] > state["events_before"]["blocked"]
+    assert explorer.stats.decisions > state["decisions_before"]
+    # It never drove into the closed doorway, and it ended on its own: nothing is reachable.
+    after = poses[int(state["closed_at"] / 0.032) :]
+    assert after[:, 0].max() < 0.40 - ROBOT.body_radius_m + 0.005
+    assert explorer.status.state == "complete", explorer.status.reason
+    assert "none reachable" in explorer.status.reason
