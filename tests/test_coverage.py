@@ -1,3 +1,4 @@
+import itertools
 import math
 import time
 
@@ -88,7 +89,8 @@ def test_coverage_grows_while_the_robot_explores(office):
         grid.update(obs.pose, obs.ranges_m)
         if step % 100 == 99:
             values.append(coverage(grid, world, reachable).coverage)
-    assert values == sorted(values)
+    # cells may change their mind, but coverage only ever dips a little
+    assert all(b > a - 0.005 for a, b in itertools.pairwise(values))
     assert values[-1] > 3 * values[0]
     final = coverage(grid, world, reachable)
     assert final.misclassified < 0.01

@@ -92,7 +92,7 @@ class InverseSonarModel:
     """
 
     log_odds_free: float = -0.85
-    log_odds_occupied: float = 0.5
+    log_odds_occupied: float = 0.42
     log_odds_free_max_range: float = -0.4
     band_m: float = 0.01
     log_odds_min: float = -4.0
@@ -100,7 +100,7 @@ class InverseSonarModel:
     free_threshold: float = -0.4054651081081644  # logit(0.4)
     occupied_threshold: float = 0.4054651081081644  # logit(0.6)
     max_range_stops_at_occupied: bool = True
-    occupied_sigma_fraction: float = 0.5
+    occupied_sigma_fraction: float = 0.35
     log_odds_floor_max_range: float = -1.5
 
     def __post_init__(self) -> None:
