@@ -95,6 +95,8 @@ class FrontierParams:
         Sonar echoes nearer than this push the heading away (shared avoidance term).
     avoid_gain : float
         Weight of the avoidance vector against the unit vector toward the path.
+    echo_relax_m : float
+        Most a remembered echo may recede per step (specular misses read as no echo).
     """
 
     clearance_m: float = 0.008
@@ -114,6 +116,7 @@ class FrontierParams:
     blacklist_radius_m: float = 0.02
     avoid_influence_m: float = 0.025
     avoid_gain: float = 1.0
+    echo_relax_m: float = 0.005
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -171,6 +174,7 @@ class FrontierExplorer:
         self._blacklist: NDArray[np.bool_] | None = None
         self._n_blacklisted = 0
         self._tight_plans = 0
+        self._held: NDArray[np.float64] | None = None
         self._path_xy: NDArray[np.float64] | None = None
         self._path_i = 0
         self._goal_rc: tuple[int, int] | None = None
@@ -277,7 +281,7 @@ class FrontierExplorer:
         source = None
         dist = np.full(frame.shape, np.inf)
         passable = np.zeros(frame.shape, dtype=bool)
-        for clearance_m in dict.fromkeys((p.clearance_m, 0.0)):
+        for clearance_m in dict.fromkeys((p.clearance_m, 0.5 * p.clearance_m)):
             if clearance_m < p.clearance_m and p.speck_cells > 0:
                 room = room | _specks(occupied_known, p.speck_cells)
             passable = configuration_space(room, (robot.body_radius_m + clearance_m) / res) & free
@@ -291,18 +295,20 @@ class FrontierExplorer:
             if ranked:
                 self._tight_plans += clearance_m < p.clearance_m
                 break
-        # Standing at the goal and the best frontier still wants the robot here: the sonars
-        # get dwell_s to clear it; after that it cannot be cleared from here (cells behind a
-        # corner, a gap in a wall's echo band): give up the cells this goal serves.
-        here_m = p.goal_tolerance_m + 1.5 * res
-        while self._arrived_s is not None and ranked and ranked[0].distance_m <= here_m:
-            if obs.t_s - self._arrived_s < p.dwell_s:
-                self._next_plan_s = self._arrived_s + p.dwell_s
-                self._decisions += 1
-                self._planning_s += time.perf_counter() - start
-                return
-            self._ban_near(labels > 0, ranked[0].goal_rc, res)
-            ranked = rank(dist)
+        # At the goal: the sonars get dwell_s (turning on the spot) to clear its frontier;
+        # what is still a frontier within reach after that cannot be cleared from here
+        # (cells behind a corner, a gap in a wall's echo band): give those cells up.
+        frontier_now = (labels > 0) & ~self._blacklist
+        if self._arrived_s is not None and self._goal_rc is not None:
+            if self._serves(frontier_now, self._goal_rc, res):
+                if obs.t_s - self._arrived_s < p.dwell_s:
+                    self._next_plan_s = self._arrived_s + p.dwell_s
+                    self._decisions += 1
+                    self._planning_s += time.perf_counter() - start
+                    return
+                self._ban_near(frontier_now, self._goal_rc, res)
+                ranked = rank(dist)
+            self._goal_rc = None
         self._arrived_s = None
         self._decisions += 1
         self._cells = int(np.count_nonzero(passable))
@@ -324,19 +330,25 @@ class FrontierExplorer:
             )
             self._last = {"cost": dist, "frontier": labels > 0, "path": np.zeros((0, 2))}
             return
-        best = ranked[0]
-        cells = descend_path(dist, best.goal_rc)
+        # Commitment: keep driving to the current goal while it is reachable and still
+        # serves a frontier; re-picking the best every replan makes the robot oscillate
+        # between two frontiers whose costs cross as it moves.
+        goal = ranked[0].goal_rc
+        kept = self._goal_rc
+        if kept is not None and np.isfinite(dist[kept]) and self._serves(frontier_now, kept, res):
+            goal = kept
+        cells = descend_path(dist, goal)
         x, y = frame.cell_to_world(cells[:, 0], cells[:, 1])
         path = np.column_stack([x, y]).astype(float)
         path[0] = (obs.pose.x_m, obs.pose.y_m)
-        if best.goal_rc != self._goal_rc:
-            self._goal_rc = best.goal_rc
+        if goal != self._goal_rc:
+            self._goal_rc = goal
             self._goal_best_m = math.inf
             self._goal_progress_s = obs.t_s
         self._path_xy, self._path_i = path, 0
         steps = np.hypot(*np.diff(path, axis=0).T) if len(path) > 1 else np.zeros(0)
         self._path_left = np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])
-        self._last = {"cost": dist, "frontier": labels > 0, "path": path, "goal_rc": best.goal_rc}
+        self._last = {"cost": dist, "frontier": labels > 0, "path": path, "goal_rc": goal}
         self._planning_s += time.perf_counter() - start
 
     def _source_cell(self, passable, frame, x_m: float, y_m: float) -> tuple[int, int] | None:
@@ -366,6 +378,15 @@ class FrontierExplorer:
             return self.params.reach_m
         return self._robot.body_radius_m + 0.5 * self._robot.sonar.range_m
 
+    def _serves(self, frontier: NDArray[np.bool_], goal_rc: tuple[int, int], res: float) -> bool:
+        """Whether any frontier cell lies within reach of ``goal_rc``."""
+        k = math.ceil(self._reach_m() / res)
+        r0, c0 = max(goal_rc[0] - k, 0), max(goal_rc[1] - k, 0)
+        window = frontier[r0 : goal_rc[0] + k + 1, c0 : goal_rc[1] + k + 1]
+        rows, cols = np.nonzero(window)
+        d2 = (rows + r0 - goal_rc[0]) ** 2 + (cols + c0 - goal_rc[1]) ** 2
+        return bool(np.any(d2 <= (self._reach_m() / res) ** 2))
+
     def _ban_near(self, frontier: NDArray[np.bool_], goal_rc: tuple[int, int], res: float) -> None:
         """Blacklist the frontier cells a goal serves: those within reach of it."""
         rr, cc = np.ogrid[: frontier.shape[0], : frontier.shape[1]]
@@ -390,14 +411,23 @@ class FrontierExplorer:
 
     def _steer(self, obs: Observation) -> Command:
         path, pose = self._path_xy, obs.pose
+        # Echo memory against specular misses: a static obstacle cannot recede faster than
+        # the robot moves or turns away, so a sonar's range may grow by at most
+        # echo_relax_m per step; a max-range flicker at a wall in contact does not read as
+        # open space.
+        if self._held is None or self._held.shape != obs.ranges_m.shape:
+            self._held = np.array(obs.ranges_m, dtype=float)
+        else:
+            np.minimum(obs.ranges_m, self._held + self.params.echo_relax_m, out=self._held)
+        ranges = self._held
         ax, ay, _ = avoidance_vector(
-            obs.ranges_m, self._geometry, influence_m=self.params.avoid_influence_m
+            ranges, self._geometry, influence_m=self.params.avoid_influence_m
         )
         # Drivable distance along the heading: an echo at angle phi off the heading comes
         # from a surface near-perpendicular to its ray (the incidence rule), which the body
         # meets after range / cos(phi); this also sees a wall ahead at the side sonars.
         ahead = self._geometry.cos_a > 0.25
-        front = float(np.min(obs.ranges_m[ahead] / self._geometry.cos_a[ahead]))
+        front = float(np.min(ranges[ahead] / self._geometry.cos_a[ahead]))
         if path is None or len(path) == 0 or self._arrived_s is not None:
             # No path, or waiting at the goal for the sonars: turn on the spot (sees around).
             return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
