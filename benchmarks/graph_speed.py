@@ -86,6 +86,20 @@ def median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
+def explorer_case(repeats: int) -> float:
+    """Median build_graph time on what the topological explorer passes every few seconds."""
+    from toponav.world.reachability import configuration_free  # noqa: PLC0415
+
+    world = load_world("office")
+    known = np.zeros(world.frame.shape, bool)
+    known[:, : int(0.6 * world.frame.cols)] = True
+    free = world.free & known
+    unknown = ~known
+    config = configuration_free(~free, 0.0285 / world.frame.resolution_m)
+    build_graph(config, world.frame, unknown=unknown)
+    return median_time(lambda: build_graph(config, world.frame, unknown=unknown), repeats)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one timing per map")
@@ -141,7 +155,10 @@ def main(argv: list[str] | None = None) -> int:
           f"pipeline {med_vs:.2f}x faster than skeletonize alone (target > 1)")
     print(f"slowest pipeline on a shared map: {shared_worst:.3f} s (target < 1 s); "
           f"overall {worst:.3f} s")
-    ok = med_thin >= 2.0 and med_vs > 1.0 and shared_worst < 1.0
+    explorer_ms = explorer_case(1 if args.quick else 21) * 1e3
+    print(f"explorer case (office arena, 60 % explored, configuration space, unknown set): "
+          f"{explorer_ms:.2f} ms per build_graph (target < 5 ms)")
+    ok = med_thin >= 2.0 and med_vs > 1.0 and shared_worst < 1.0 and explorer_ms < 5.0
     print("targets met" if ok else "targets MISSED")
     return 0
 

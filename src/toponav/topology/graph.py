@@ -108,9 +108,16 @@ def _drop_small(free: NDArray[np.bool_], min_cells: int) -> NDArray[np.bool_]:
         return free
     labels, n = ndimage.label(free, structure=np.ones((3, 3), bool))
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
-    keep = sizes >= min_cells
-    keep[0] = False
-    return keep[labels]
+    small = np.flatnonzero(sizes[1:] < min_cells) + 1
+    if len(small) == 0:
+        return free
+    # Small components have small bounding boxes: clear them box by box, not image-wide.
+    out = free.copy()
+    boxes = ndimage.find_objects(labels)
+    for lab in small.tolist():
+        box = boxes[lab - 1]
+        out[box] &= labels[box] != lab
+    return out
 
 
 def build_graph(
