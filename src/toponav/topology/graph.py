@@ -40,7 +40,11 @@ class TopoGraph:
     Attributes
     ----------
     graph : networkx.Graph
-        Frozen simple graph (no self-loops, no parallel edges). Node attributes: ``x``, ``y``
+        Frozen simple graph (no self-loops, no parallel edges: a ring without junction becomes
+        a cycle of at least three ``split`` nodes, and a second chain between two nodes is kept
+        by splitting it at its farthest pixel; the raw multigraph is in ``chains``; two
+        chains without an interior pixel between the same nodes collapse into one edge).
+        Node attributes: ``x``, ``y``
         (world metres, cell centre), ``row``, ``col``, ``kind`` (``junction`` | ``end`` |
         ``split``). Edge attributes: ``path`` (K, 2) int array of ``[row, col]`` chain pixels
         from the ``row, col`` of the smaller node id to the other, ``length_m`` (straight
