@@ -84,17 +84,19 @@ def _pictures(
             result.grid, trajectory, out / "trajectory.png", truth=world, title=title
         )
     )
-    cost = result.snapshot.get("cost") if result.snapshot else None
+    snap = result.snapshot or {}
+    cost = snap.get("figure_cost", snap.get("cost"))
     if cost is not None:
+        when = snap.get("figure_t_s")
+        label = f"cost matrix at {when / 60:.1f} min" if when is not None else "cost matrix"
         written.append(
             save_cost_matrix_picture(
                 cost,
                 result.grid.frame,
                 out / "cost_matrix.png",
-                goal=result.snapshot.get("goal"),
+                goal=snap.get("figure_goal", snap.get("goal")),
                 trajectory_xy=trajectory,
-                title=f"cost matrix at the end ({result.entities.get('grid_cells', 0)} cells); "
-                + title,
+                title=f"{label} ({int(np.isfinite(cost).sum())} cells); {title}",
             )
         )
     if graph is not None:

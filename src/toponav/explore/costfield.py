@@ -200,7 +200,8 @@ def _line_blocked(occupied, r0, c0, r1, c1):  # pragma: no cover - compiled
             c += step_c
             ir += 1
             ic += 1
-        if occupied[r, c]:
+        # The end cell is the one looked at: it may itself be a wall.
+        if occupied[r, c] and (r != r1 or c != c1):
             return True
     return False
 
@@ -349,6 +350,8 @@ def cost_to_unexplored(
     goal_radius_cells: float,
     occupied: NDArray[np.bool_] | None = None,
     ignored: NDArray[np.bool_] | None = None,
+    extra_targets: NDArray[np.bool_] | None = None,
+    extra_goal_radius_cells: float | None = None,
 ) -> CostField:
     """The paper's cost matrix on a partly explored grid.
 
@@ -365,6 +368,11 @@ def cost_to_unexplored(
         Cells that block the line of sight to a frontier; default ``~free & ~unknown``.
     ignored : ndarray of bool, optional
         Unknown cells given up on (never frontiers).
+    extra_targets : ndarray of bool, optional
+        Further cells to look at (e.g. walls not yet seen from close by); those next to
+        free space join the frontier, with their own ``extra_goal_radius_cells``.
+    extra_goal_radius_cells : float, optional
+        Goal radius for ``extra_targets`` (default ``goal_radius_cells``).
 
     Returns
     -------
@@ -394,5 +402,18 @@ def cost_to_unexplored(
     goal = np.zeros_like(free)
     dr, dc = _disc_offsets(float(goal_radius_cells))
     _goal_kernel(passable, frontier, occupied, dr, dc, goal)
+    if extra_targets is not None:
+        extra = np.empty_like(free)
+        targets = np.ascontiguousarray(extra_targets, dtype=np.bool_)
+        _frontier_kernel(free, targets, np.zeros_like(free), extra)
+        radius = goal_radius_cells if extra_goal_radius_cells is None else extra_goal_radius_cells
+        require(
+            radius >= body_radius_cells,
+            f"extra_goal_radius_cells ({radius}) must be >= body_radius_cells "
+            f"({body_radius_cells})",
+        )
+        er, ec = _disc_offsets(float(radius))
+        _goal_kernel(passable, extra, occupied, er, ec, goal)
+        frontier |= extra
     cost, sweeps = sweep_cost_field(passable, goal)
     return CostField(cost=cost, passable=passable, goal=goal, frontier=frontier, sweeps=sweeps)

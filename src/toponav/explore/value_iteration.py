@@ -181,6 +181,38 @@ def _mark_echoes(hits, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, ran
     return added
 
 
+@njit(cache=True)
+def _stamp_disc(mask, u, v, radius_cells):  # pragma: no cover - compiled
+    """Set ``mask`` on every cell whose centre lies within ``radius_cells`` of (u, v)."""
+    rows, cols = mask.shape
+    r2 = radius_cells * radius_cells
+    added = 0
+    for r in range(
+        max(math.floor(v - radius_cells), 0), min(math.floor(v + radius_cells), rows - 1) + 1
+    ):
+        dv = r + 0.5 - v
+        for c in range(
+            max(math.floor(u - radius_cells), 0), min(math.floor(u + radius_cells), cols - 1) + 1
+        ):
+            du = c + 0.5 - u
+            if du * du + dv * dv <= r2 and not mask[r, c]:
+                mask[r, c] = True
+                added += 1
+    return added
+
+
+@njit(cache=True)
+def _hold_echoes(held, ranges, growth_m):  # pragma: no cover - compiled
+    """``held = min(ranges, held + growth)``: a near echo fades out over a few steps.
+
+    Under the incidence rule a wall seen at a grazing angle echoes on one step and not the
+    next; the avoidance term must not forget it in between.
+    """
+    for k in range(ranges.shape[0]):
+        grown = held[k] + growth_m
+        held[k] = ranges[k] if ranges[k] < grown else grown
+
+
 class ValueIterationExplorer:
     """The paper's value-iteration explorer (section 2.2).
 
@@ -222,6 +254,12 @@ class ValueIterationExplorer:
     confirm_complete_s : float
         Once no goal is reachable, the robot turns in place for this long (more scans)
         and declares the arena explored only if that still holds.
+    close_look_m : float or None
+        A wall cell (occupied, next to free space) also counts as unexplored until the
+        robot's rim has come within this distance of it. Far oblique echoes smear a wall
+        over the free cells in front of it (the arc of the cone); near ones do not, so
+        visiting the walls once makes the map right next to them. None: only unknown
+        cells are unexplored, as in the paper.
     """
 
     name = "value-iteration"
@@ -247,6 +285,7 @@ class ValueIterationExplorer:
         tight_clearance_m: float = 0.004,
         tight_speed_fraction: float = 0.5,
         confirm_complete_s: float = 3.0,
+        close_look_m: float | None = 0.06,
     ) -> None:
         for key, value in (
             ("replan_interval_s", replan_interval_s),
@@ -275,6 +314,12 @@ class ValueIterationExplorer:
         self.replan_interval_s = float(replan_interval_s)
         self.tight_clearance_m = min(float(tight_clearance_m), float(clearance_m))
         self.confirm_complete_s = float(confirm_complete_s)
+        if close_look_m is not None:
+            require(
+                math.isfinite(close_look_m) and close_look_m > 0,
+                f"close_look_m must be > 0 or None, got {close_look_m!r}",
+            )
+        self.close_look_m = None if close_look_m is None else float(close_look_m)
         self.sticky_echoes = bool(sticky_echoes)
         self.replan_new_cells = int(replan_new_cells)
         self.min_replan_gap_s = float(min_replan_gap_s)
@@ -311,6 +356,7 @@ class ValueIterationExplorer:
         self._known_at_plan = 0
         self._tight = False
         self._complete_since: float | None = None
+        self._figure: tuple[float, int, CostField] | None = None
         self._monitor = ProgressMonitor()
         self._status = ExplorerStatus()
         self._decisions = 0
@@ -347,6 +393,8 @@ class ValueIterationExplorer:
                 res,
                 geom.range_m,
             )
+        if self.close_look_m is not None:
+            self._close_count += _stamp_disc(self._close, u, v, self._close_cells)
         known = grid.known_count()
         if t >= self._next_replan_s or (
             known - self._known_at_plan >= self.replan_new_cells
@@ -394,8 +442,9 @@ class ValueIterationExplorer:
                 # image (du, dv) -> world (dx, dy) = (du, -dv)
                 dx += self.gradient_weight * du / norm
                 dy -= self.gradient_weight * dv / norm
+        _hold_echoes(self._held, obs.ranges_m, self._hold_growth_m)
         ax, ay, front = avoidance_vector(
-            obs.ranges_m, self._geometry, influence_m=self.avoid_influence_m
+            self._held, self._geometry, influence_m=self.avoid_influence_m
         )
         dx += self.avoid_weight * (ax * ct - ay * st)
         dy += self.avoid_weight * (ax * st + ay * ct)
@@ -425,11 +474,15 @@ class ValueIterationExplorer:
         )
 
     def snapshot(self) -> dict[str, Any]:
-        """The cost matrix in use (cells; ``inf`` outside it) and its masks."""
+        """The cost matrix in use (cells; ``inf`` outside it) and its masks.
+
+        ``figure_cost`` / ``figure_goal`` / ``figure_t_s``: the widest field the robot
+        followed during the run (the one drawn like the paper's Fig. 4).
+        """
         if self._field is None:
             return {}
         f = self._field
-        return {
+        out = {
             "cost": f.cost,
             "passable": f.passable,
             "goal": f.goal,
@@ -437,6 +490,10 @@ class ValueIterationExplorer:
             "hits": self._hits.copy(),
             "resolution_m": self._frame_params[2] if self._frame_params else None,
         }
+        if self._figure is not None:
+            t, _, fig = self._figure
+            out.update(figure_cost=fig.cost, figure_goal=fig.goal, figure_t_s=t)
+        return out
 
     # -- internals ------------------------------------------------------------------------
     def _setup(self, grid: Any) -> None:
@@ -450,10 +507,22 @@ class ValueIterationExplorer:
         self._goal_cells = self._body_cells + max(self.goal_reach_m / res, 1.5)
         self._search_cells = math.ceil(self._body_cells) + 1
         self._ignored = np.zeros(frame.shape, dtype=bool)
+        self._given = np.zeros(frame.shape, dtype=bool)
         self._hits = np.zeros(frame.shape, dtype=bool)
+        self._close = np.zeros(frame.shape, dtype=bool)
+        look = 0.0 if self.close_look_m is None else self.close_look_m
+        self._close_cells = (self._robot.body_radius_m + look) / res
+        # Arriving anywhere in a wall target's goal region must count as a close look.
+        self._wall_goal_cells = max(self._goal_cells, self._close_cells - 1.0)
         self._hit_count = 0
+        self._close_count = 0
         self._robot_cells = self._robot.body_radius_m / res
-        self._giveup_dr, self._giveup_dc = disc_offsets(self._goal_cells + 1.0)
+        self._held = np.full(self._robot.sonar.count, self._robot.sonar.range_m)
+        # Held echoes recede by at most 5 mm per decision (a few steps to fade).
+        self._hold_growth_m = 0.005
+        self._giveup_dr, self._giveup_dc = disc_offsets(
+            max(self._goal_cells, self._wall_goal_cells) + 1.0
+        )
 
     def _replan(self, grid: Any, t: float, u: float, v: float) -> None:
         wall0 = time.perf_counter()
@@ -466,19 +535,32 @@ class ValueIterationExplorer:
         # thresholds (just in front of a wall) would otherwise blink in and out of the
         # frontier and send the robot back and forth.
         np.logical_or(self._ignored, ~unknown, out=self._ignored)
-        field, here, state = self._plan(free, unknown, occupied, u, v)
+        targets = unknown & ~self._ignored
+        walls = None
+        if self.close_look_m is not None:
+            walls = occupied & ~self._close & ~self._given
+        field, here, state = self._plan(free, targets, walls, occupied, u, v)
         dwell = self._dwell_since
         if state == 2 and dwell is not None and t - dwell >= self.goal_dwell_s:
             self._give_up_near(field, u, v)
-            field, here, state = self._plan(free, unknown, occupied, u, v)
+            targets &= ~self._given
+            if walls is not None:
+                walls &= ~self._given
+            field, here, state = self._plan(free, targets, walls, occupied, u, v)
             self._dwell_since = None
         self._field = field
+        if state in (1, 2):
+            # Keep the widest field the robot was following, for the Fig. 4 picture (the
+            # last field of a finished run holds no goal, so it is all infinite).
+            reach = int(np.count_nonzero(np.isfinite(field.cost)))
+            if self._figure is None or reach >= self._figure[1]:
+                self._figure = (t, reach, field)
         self._planning_wall_s += time.perf_counter() - wall0
         self._last_replan_s = t
         self._next_replan_s = t + self.replan_interval_s
         self._grid_cells = int(np.count_nonzero(field.passable))
         self._known_at_plan = grid.known_count()
-        known = self._known_at_plan + self._hit_count
+        known = self._known_at_plan + self._hit_count + self._close_count
         self._monitor = observe_progress(self._monitor, t, known, here)
         # Complete when the robot's component of configuration space holds no goal. A robot
         # not (yet) near configuration space (the first scans, a tight spot) cannot tell:
@@ -497,15 +579,21 @@ class ValueIterationExplorer:
                 "and the robot got no nearer its goal",
             )
 
-    def _plan(
-        self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray, u: float, v: float
+    def _plan(  # noqa: PLR0917
+        self,
+        free: np.ndarray,
+        unknown: np.ndarray,
+        walls: np.ndarray | None,
+        occupied: np.ndarray,
+        u: float,
+        v: float,
     ) -> tuple[CostField, float, int]:
         """The nominal field, or the tight one when only that reaches a goal from here."""
-        field = self._compute(free, unknown, occupied, self._body_cells)
+        field = self._compute(free, unknown, walls, occupied, self._body_cells)
         _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
         self._tight = False
         if state in (0, 3) and self._tight_cells < self._body_cells:
-            tight = self._compute(free, unknown, occupied, self._tight_cells)
+            tight = self._compute(free, unknown, walls, occupied, self._tight_cells)
             _, _, t_here, t_state = _descend(
                 tight.cost, tight.passable, u, v, 1, self._search_cells
             )
@@ -515,7 +603,12 @@ class ValueIterationExplorer:
         return field, here, state
 
     def _compute(
-        self, free: np.ndarray, unknown: np.ndarray, occupied: np.ndarray, body_cells: float
+        self,
+        free: np.ndarray,
+        unknown: np.ndarray,
+        walls: np.ndarray | None,
+        occupied: np.ndarray,
+        body_cells: float,
     ) -> CostField:
         field = cost_to_unexplored(
             free,
@@ -523,7 +616,8 @@ class ValueIterationExplorer:
             body_radius_cells=body_cells,
             goal_radius_cells=self._goal_cells,
             occupied=occupied,
-            ignored=self._ignored,
+            extra_targets=walls,
+            extra_goal_radius_cells=max(self._wall_goal_cells, body_cells),
         )
         self._decisions += 1
         self._sweeps.append(field.sweeps)
@@ -531,12 +625,13 @@ class ValueIterationExplorer:
 
     def _give_up_near(self, field: CostField, u: float, v: float) -> None:
         rows, cols = field.frontier.shape
-        r = np.floor(v).astype(int) + self._giveup_dr
-        c = np.floor(u).astype(int) + self._giveup_dc
+        r = math.floor(v) + self._giveup_dr
+        c = math.floor(u) + self._giveup_dc
         keep = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
         r, c = r[keep], c[keep]
         hit = field.frontier[r, c]
         self._given_up += int(np.count_nonzero(hit))
+        self._given[r[hit], c[hit]] = True
         self._ignored[r[hit], c[hit]] = True
 
     def _complete_reason(self, field: CostField) -> str:
@@ -549,8 +644,8 @@ class ValueIterationExplorer:
         parts = []
         if frontier:
             parts.append(
-                f"{frontier} unknown cells border known free space but no place the body "
-                "fits can see them (unreachable)"
+                f"{frontier} unexplored cells (unknown, or walls not yet seen from close by) "
+                "border known free space but no place the body fits can see them (unreachable)"
             )
         if given_up:
             parts.append(f"{given_up} were given up after the robot reached them unresolved")
