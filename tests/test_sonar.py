@@ -152,7 +152,12 @@ worlds = st.integers(0, 2**32 - 1).map(lambda s: np.random.default_rng(s).random
     occ=worlds,
     u=st.floats(5.0, 35.0),
     v=st.floats(5.0, 35.0),
-    theta=st.floats(-math.pi, math.pi),
+    # Rays along a grid line from a sensor on one are ambiguous by a rounding error (which
+    # side the line is on); keep every ray off the axes, which are multiples of 3.75 degrees
+    # away from theta here.
+    theta=st.floats(-math.pi, math.pi).filter(
+        lambda t: abs(math.remainder(t, math.pi / 48)) > 1e-6
+    ),
 )
 def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
     """Rule off, no noise: each sonar reads the minimum first-hit distance over its rays."""
