@@ -100,6 +100,32 @@ random_maps = arrays(np.bool_, st.tuples(st.integers(1, 24), st.integers(1, 24))
                      elements=st.booleans())
 
 
+def _independently_simple(sk: np.ndarray, r: int, c: int) -> bool:
+    """Whether deleting (r, c) keeps its 3 x 3 window's topology (8/4), checked by labelling."""
+    win = np.pad(sk, 1)[r : r + 3, c : c + 3].copy()
+    win[1, 1] = False
+    n_fg = ndimage.label(win, structure=np.ones((3, 3)))[1]
+    four_bg = not (win[0, 1] and win[1, 0] and win[1, 2] and win[2, 1])
+    return n_fg == 1 and four_bg
+
+
+def test_checks_agree_with_an_independent_simple_point_test():
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        sk = thin(ndimage.binary_opening(rng.random((30, 30)) < 0.7))
+        for r, c in np.argwhere(sk):
+            n4 = sum(np.pad(sk, 1)[r + 1 + dr, c + 1 + dc] for dr, dc in ((-1, 0), (1, 0),
+                                                                        (0, -1), (0, 1)))
+            # A staircase corner: exactly two 4-neighbours, the pixel itself not needed.
+            if n4 == 2 and np.pad(sk, 1)[r : r + 3, c : c + 3].sum() == 3:
+                assert not _independently_simple(sk, r, c), (r, c)
+        blocks = np.argwhere(sk[:-1, :-1] & sk[1:, :-1] & sk[:-1, 1:] & sk[1:, 1:])
+        for r, c in blocks:
+            for dr in (0, 1):
+                for dc in (0, 1):
+                    assert not _independently_simple(sk, r + dr, c + dc)
+
+
 @settings(max_examples=150, deadline=None)
 @given(random_maps, st.integers(0, 2))
 def test_random_maps_thin_preserves_topology_and_is_one_pixel_wide(free, smooth):
