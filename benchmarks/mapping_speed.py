@@ -10,6 +10,7 @@ observations recorded. Measured in the same run, at those poses and ranges:
   over a window around the robot, vectorised over cells); its grid is checked to equal the
   kernel's, so the two do the same work;
 - ``step us``: ``Simulator.step`` (kinematics, collisions, the ring cast).
+- ``best us``: the fastest repeat of ``update us`` (least disturbed by other load).
 
 Every figure is the median over ``--repeats`` repeats of the mean over the drive. The
 machine may be shared: read the ratios. Target: ``update us`` <= 20.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 
@@ -149,8 +151,8 @@ def main() -> int:
     args = parser.parse_args()
     robot = load_robot("khepera")
     header = (
-        f"{'world':<12} {'cells':>7} {'update us':>10} {'numpy us':>9} {'step us':>8}"
-        f" {'numpy/update':>12} {'update/step':>11}"
+        f"{'world':<12} {'cells':>7} {'update us':>10} {'best us':>8} {'numpy us':>9}"
+        f" {'step us':>8} {'numpy/update':>12} {'update/step':>11}"
     )
     print(header)
     print("-" * len(header))
@@ -177,13 +179,16 @@ def main() -> int:
             npy.append(time_updates(lambda c=check_kernel: NumpyGrid(c), scans[:300])[0])
             step.append(time_sim(world, robot, start, args.steps, seed=1))
         u, n, s = (statistics.median(x) * 1e6 for x in (upd, npy, step))
+        best = min(upd) * 1e6
         worst = max(worst, u)
         print(
-            f"{name:<12} {world.frame.rows * world.frame.cols:>7} {u:>10.2f} {n:>9.1f}"
-            f" {s:>8.1f} {n / u:>11.0f}x {u / s:>10.2f}x"
+            f"{name:<12} {world.frame.rows * world.frame.cols:>7} {u:>10.2f} {best:>8.2f}"
+            f" {n:>9.1f} {s:>8.1f} {n / u:>11.0f}x {u / s:>10.2f}x"
         )
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"\n(load average {load:.1f} on {os.cpu_count()} CPUs: absolute times scale with it)")
     verdict = "meets" if worst <= TARGET_US else "MISSES"
-    print(f"\nslowest update {worst:.2f} us per 24-sonar scan: {verdict} the {TARGET_US:.0f} us")
+    print(f"slowest update {worst:.2f} us per 24-sonar scan: {verdict} the {TARGET_US:.0f} us")
     return 0
 
 
