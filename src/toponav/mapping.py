@@ -165,8 +165,12 @@ def _clip_half_plane(pu_lo, pu_hi, nu, inv_nu, nv, pv, m):  # noqa: PLR0917
 
 
 @njit(cache=True, error_model="numpy")
-def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
-    """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``)."""
+def _update_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
+    """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``).
+
+    ``scratch`` (2, n) holds a max-range cone's gathered cells: flat index and squared distance
+    (allocated once per grid, see ``_scratch_size``).
+    """
     rows, cols = lo.shape
     res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
     l_free, l_occ, l_maxr, band_m = p[6], p[7], p[8], p[9]
@@ -196,9 +200,8 @@ def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noq
     inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
     m = 0.5
     flat = lo.reshape(rows * cols)
-    side_max = 2 * (math.ceil(range_c + band_c + m) + 2) + 1
-    buf_idx = np.empty(side_max * side_max, dtype=np.int64)
-    buf_d2 = np.empty(side_max * side_max, dtype=np.float64)
+    buf_idx = scratch[0]
+    buf_d2 = scratch[1]
     cos_t = math.cos(theta_rad)
     sin_t = math.sin(theta_rad)
     for k in range(n):
@@ -283,7 +286,7 @@ def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noq
                     idx = base + i * st_i
                     if flat[idx] > occ_thr:
                         free2 = min(free2, dist2)
-                    buf_idx[n_buf] = idx
+                    buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
                     buf_d2[n_buf] = dist2
                     n_buf += 1
                 continue
@@ -309,7 +312,7 @@ def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noq
         for j in range(n_buf):
             # the same squared distance as in the gather, so a stopping cell is never cleared
             if buf_d2[j] < free2:
-                idx = buf_idx[j]
+                idx = int(buf_idx[j])
                 old = flat[idx]
                 new = old if old <= floor else max(old + l_clear, floor)
                 flat[idx] = new
@@ -335,6 +338,14 @@ def _update_kernel(lo, counts, p, mounts, ranges_m, x_m, y_m, theta_rad):  # noq
     counts[0] += n_free
     counts[1] += n_occ
     return _OK
+
+
+def _scratch_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
+    """Cells in the bounding square of the largest cone: room for one gathered cone."""
+    res = frame.resolution_m
+    reach_cells = robot.sonar.range_m / res + max(model.band_m / res, math.sqrt(2.0)) + 0.5
+    side = 2 * (math.ceil(reach_cells) + 2) + 1
+    return side * side
 
 
 def _pack(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> NDArray[np.float64]:
@@ -407,6 +418,7 @@ class OccupancyGrid:
         self._lo = np.zeros(frame.shape, dtype=np.float64)
         self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
         self._params = _pack(frame, robot, model)
+        self._scratch = np.empty((2, _scratch_size(frame, robot, model)))
         angles = robot.sonar.angles_rad()
         # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
         self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
@@ -528,6 +540,7 @@ class OccupancyGrid:
             self._counts,
             self._params,
             self._mounts,
+            self._scratch,
             ranges,
             float(pose.x_m),
             float(pose.y_m),
