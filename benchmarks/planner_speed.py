@@ -1,0 +1,150 @@
+"""Planner decision speed on the paper's arenas.
+
+One value-iteration cost-matrix computation (Szabo section 2.2: masks, configuration space,
+goals, Gauss-Seidel sweeps to convergence) per arena, on two grids:
+
+- ``partial``: the grid after a short value-iteration run (realistic mid-exploration map),
+- ``known``: the fully known grid (every free cell free, every wall occupied; the goals are
+  the walls' close-look targets, so the field spans the whole arena),
+- ``one-goal``: known except a 3x3 unknown patch in the corner farthest from the centre,
+  walls not targets: one far goal, the longest paths, the most sweeps,
+
+with the median wall time, the number of sweeps, and beside it, in the same run, the exact
+shortest-path field of the same passable/goal masks by Dijkstra (``scipy.sparse.csgraph``):
+the ratio is ours / Dijkstra. Target: at most 5 ms per cost matrix on a paper arena.
+
+Other planners add a function to ``BENCHES`` (name -> callable(kind, grid, repeats)
+returning a dict of columns); each arena's grids are built once and shared.
+
+Run: ``.venv/bin/python benchmarks/planner_speed.py [--repeats N] [--arenas a,b]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from toponav.experiment.episode import EpisodeConfig, run_episode
+from toponav.explore.costfield import cost_to_unexplored, exact_cost_field
+from toponav.mapping import OccupancyGrid
+from toponav.robot import load_robot
+from toponav.world import arena_names, load_world
+
+ROBOT = load_robot("khepera")
+PARTIAL_SIM_S = 60.0
+
+
+def median_time_s(fn: Callable[[], Any], repeats: int) -> float:
+    fn()  # compile / warm caches outside the timing
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def grids_for(arena: str) -> dict[str, OccupancyGrid]:
+    """The partly explored grid of a short run, and the fully known grid."""
+    world = load_world(arena)
+    partial = run_episode(
+        EpisodeConfig(world=arena, planner="value-iteration", seed=0, max_sim_time_s=PARTIAL_SIM_S)
+    ).grid
+    known = OccupancyGrid.from_masks(world.frame, ROBOT, free=world.free, occupied=world.occupied)
+    # Known except one small unknown patch at the free cell farthest from the centre: a
+    # single far goal, the longest paths and the most sweeps.
+    rows, cols = np.nonzero(world.free)
+    far = int(np.argmax((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
+    patch = np.zeros(world.frame.shape, dtype=bool)
+    patch[max(rows[far] - 1, 0) : rows[far] + 2, max(cols[far] - 1, 0) : cols[far] + 2] = True
+    one_goal = OccupancyGrid.from_masks(
+        world.frame, ROBOT, free=world.free & ~patch, occupied=world.occupied & ~patch
+    )
+    return {"partial": partial, "known": known, "one-goal": one_goal}
+
+
+def value_iteration_case(kind: str, grid: OccupancyGrid, repeats: int) -> dict[str, Any]:
+    """One cost matrix as the explorer computes it, beside Dijkstra on the same masks.
+
+    Walls count as close-look targets (the explorer's default) except on ``one-goal``.
+    """
+    res = grid.frame.resolution_m
+    body = (ROBOT.body_radius_m + 0.01) / res
+    goal = body + 2.0
+    walls_goal = (ROBOT.body_radius_m + 0.06) / res - 1.0
+    walls = kind != "one-goal"
+
+    def compute():
+        free = grid.free_mask()
+        unknown = grid.unknown_mask()
+        occupied = ~(free | unknown)
+        return cost_to_unexplored(
+            free,
+            unknown,
+            body_radius_cells=body,
+            goal_radius_cells=goal,
+            occupied=occupied,
+            extra_targets=occupied if walls else None,
+            extra_goal_radius_cells=walls_goal,
+        )
+
+    field = compute()
+    ours = median_time_s(compute, repeats)
+    exact = median_time_s(lambda: exact_cost_field(field.passable, field.goal), repeats)
+    reference = exact_cost_field(field.passable, field.goal)
+    finite = np.isfinite(reference)
+    agree = bool(
+        np.array_equal(finite, np.isfinite(field.cost))
+        and np.allclose(field.cost[finite], reference[finite], atol=1e-9)
+    )
+    return {
+        "cells": int(field.passable.sum()),
+        "goals": int(field.goal.sum()),
+        "sweeps": field.sweeps,
+        "vi_ms": ours * 1e3,
+        "dijkstra_ms": exact * 1e3,
+        "ratio": ours / exact,
+        "equal": agree,
+    }
+
+
+BENCHES: dict[str, Callable[[str, OccupancyGrid, int], dict[str, Any]]] = {
+    "value-iteration": value_iteration_case,
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=21)
+    parser.add_argument("--arenas", default=",".join(arena_names()))
+    args = parser.parse_args()
+    rows = []
+    for arena in args.arenas.split(","):
+        for kind, grid in grids_for(arena).items():
+            for name, bench in BENCHES.items():
+                rows.append({"arena": arena, "grid": kind, "planner": name,
+                             **bench(kind, grid, args.repeats)})  # fmt: skip
+    keys = [k for k in rows[0] if k not in {"arena", "grid", "planner"}]
+    print(f"{'arena':12s} {'grid':8s} {'planner':16s} " + " ".join(f"{k:>11s}" for k in keys))
+    for row in rows:
+        cells = " ".join(
+            f"{row[k]:11.2f}" if isinstance(row[k], float) else f"{row[k]!s:>11s}" for k in keys
+        )
+        print(f"{row['arena']:12s} {row['grid']:8s} {row['planner']:16s} {cells}")
+    vi = [r for r in rows if r["planner"] == "value-iteration"]
+    worst = max(r["vi_ms"] for r in vi)
+    print(
+        f"value iteration: median {statistics.median(r['vi_ms'] for r in vi):.2f} ms, worst "
+        f"{worst:.2f} ms per cost matrix (target <= 5 ms: {'met' if worst <= 5 else 'MISSED'}); "
+        f"median ratio to Dijkstra {statistics.median(r['ratio'] for r in vi):.2f}; "
+        f"fields equal: {all(r['equal'] for r in vi)}"
+    )
+
+
+if __name__ == "__main__":
+    main()
