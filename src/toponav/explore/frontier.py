@@ -276,25 +276,32 @@ class FrontierExplorer:
         # radius and without obstacle specks (occupied clusters under speck_cells): echo
         # bands at oblique incidence narrow a door by a cell or two, or leave a phantom speck
         # in it. The controller's front stop and avoidance still guard the body there.
-        room = free if p.unknown_blocks else ~occupied_known
-        ranked: list = []
-        source = None
-        dist = np.full(frame.shape, np.inf)
-        passable = np.zeros(frame.shape, dtype=bool)
-        for clearance_m in dict.fromkeys((p.clearance_m, 0.5 * p.clearance_m)):
-            if clearance_m < p.clearance_m and p.speck_cells > 0:
-                room = room | _specks(occupied_known, p.speck_cells)
-            passable = configuration_space(room, (robot.body_radius_m + clearance_m) / res) & free
-            source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
-            if source is None:
-                continue
-            seed = np.zeros(frame.shape, dtype=bool)
-            seed[source] = True
-            dist, _ = sweep_cost_field(passable, seed)
-            ranked = rank(dist)
-            if ranked:
-                self._tight_plans += clearance_m < p.clearance_m
-                break
+        base_room = free if p.unknown_blocks else ~occupied_known
+
+        def plan_field() -> tuple:
+            room = base_room
+            ranked: list = []
+            source = None
+            dist = np.full(frame.shape, np.inf)
+            passable = np.zeros(frame.shape, dtype=bool)
+            for clearance_m in dict.fromkeys((p.clearance_m, 0.5 * p.clearance_m)):
+                if clearance_m < p.clearance_m and p.speck_cells > 0:
+                    room = room | _specks(occupied_known, p.speck_cells)
+                radius = (robot.body_radius_m + clearance_m) / res
+                passable = configuration_space(room, radius) & free
+                source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
+                if source is None:
+                    continue
+                seed = np.zeros(frame.shape, dtype=bool)
+                seed[source] = True
+                dist, _ = sweep_cost_field(passable, seed)
+                ranked = rank(dist)
+                if ranked:
+                    self._tight_plans += clearance_m < p.clearance_m
+                    break
+            return passable, source, dist, ranked
+
+        passable, source, dist, ranked = plan_field()
         # At the goal: the sonars get dwell_s (turning on the spot) to clear its frontier;
         # what is still a frontier within reach after that cannot be cleared from here
         # (cells behind a corner, a gap in a wall's echo band): give those cells up.
@@ -307,7 +314,8 @@ class FrontierExplorer:
                     self._planning_s += time.perf_counter() - start
                     return
                 self._ban_near(frontier_now, self._goal_rc, res)
-                ranked = rank(dist)
+                frontier_now &= ~self._blacklist
+                passable, source, dist, ranked = plan_field()
             self._goal_rc = None
         self._arrived_s = None
         self._decisions += 1
