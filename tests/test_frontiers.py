@@ -11,7 +11,9 @@ from toponav.explore.frontiers import (
     cluster_frontiers,
     descend_path,
     frontier_mask,
+    obstacle_specks,
     rank_frontiers,
+    serves_frontier,
 )
 
 
@@ -109,3 +111,62 @@ def test_descend_path_walks_from_robot_to_goal_through_free_cells():
     assert length == pytest.approx(dist[1, 9])
     with pytest.raises(InvalidParameterError, match="goal_rc"):
         descend_path(np.where(passable, dist, np.inf), (3, 7))
+
+
+def test_goal_must_see_its_frontier_through_no_wall():
+    # Robot room on the left, frontier cells just behind a thin wall on the right: close in
+    # a straight line, but no cell of the robot's room sees them.
+    passable = np.ones((12, 20), bool)
+    passable[:, 9:] = False  # the robot's side only
+    blocked = np.zeros_like(passable)
+    blocked[:, 10] = True  # the wall
+    blocked[0:3, 10] = False  # ... with a gap at the top
+    dist = _grid_distance(passable, (6, 2))
+    labels = np.zeros((12, 20), np.int32)
+    labels[6, 12] = 1
+    seen = rank_frontiers(labels, 1, dist, 0.01, reach_cells=4.0)
+    assert seen and seen[0].goal_rc[1] >= 8  # without the test: a goal next to the wall
+    blind = rank_frontiers(labels, 1, dist, 0.01, reach_cells=4.0, blocked=blocked)
+    assert blind == []
+    labels[6, 12] = 0
+    labels[1, 12] = 1  # visible through the gap at the top
+    ranked = rank_frontiers(labels, 1, dist, 0.01, reach_cells=4.0, blocked=blocked)
+    assert len(ranked) == 1
+
+
+def test_blacklisted_cells_leave_the_rest_of_a_cluster():
+    passable = np.ones((5, 12), bool)
+    dist = _grid_distance(passable, (2, 0))
+    labels = np.zeros((5, 12), np.int32)
+    labels[0, 2:11] = 1  # a long frontier along the top
+    blacklist = np.zeros_like(passable)
+    blacklist[0, 2:5] = True  # its near end given up
+    ranked = rank_frontiers(labels, 1, dist, 0.01, reach_cells=1.0, blacklist=blacklist)
+    assert len(ranked) == 1
+    assert ranked[0].size_cells == 6
+    assert ranked[0].goal_rc[1] >= 4
+
+
+def test_wall_skin_unknowns_make_no_frontier():
+    free = np.zeros((6, 8), bool)
+    free[1:5, 1:4] = True
+    occupied = np.zeros_like(free)
+    occupied[:, 5] = occupied[0, :6] = occupied[5, :6] = occupied[:, 0] = True
+    # column 4: unknown cells between the room and its east wall (undecided wall skin)
+    unknown = ~free & ~occupied
+    assert frontier_mask(free, unknown)[1:5, 3].all()  # column 4 is unknown
+    assert not frontier_mask(free, unknown, occupied=occupied)[1:5, 3].any()
+
+
+def test_serves_frontier_and_obstacle_specks():
+    frontier = np.zeros((10, 10), bool)
+    frontier[2, 7] = True
+    assert serves_frontier(frontier, (2, 3), reach_cells=4.0)
+    assert not serves_frontier(frontier, (2, 2), reach_cells=4.0)
+    occupied = np.zeros((10, 10), bool)
+    occupied[0, :] = True  # a wall: 10 cells
+    occupied[5, 5] = occupied[6, 6] = True  # a diagonal speck of 2
+    specks = obstacle_specks(occupied, max_cells=3)
+    assert specks.sum() == 2
+    assert specks[5, 5]
+    assert not specks[0].any()

@@ -42,7 +42,14 @@ from toponav.explore.behaviours import (
     sonar_geometry,
 )
 from toponav.explore.costfield import configuration_space, sweep_cost_field
-from toponav.explore.frontiers import cluster_frontiers, descend_path, frontier_mask, rank_frontiers
+from toponav.explore.frontiers import (
+    cluster_frontiers,
+    descend_path,
+    frontier_mask,
+    obstacle_specks,
+    rank_frontiers,
+    serves_frontier,
+)
 from toponav.types import Command
 
 # Simulated seconds before planning again when the robot has no configuration-space cell.
@@ -130,17 +137,6 @@ class FrontierParams:
                 "replan_period_s and lookahead_m must be > 0 and min_frontier_cells >= 1, got "
                 f"{self.replan_period_s}, {self.lookahead_m}, {self.min_frontier_cells}"
             )
-
-
-def _specks(occupied: NDArray[np.bool_], max_cells: int) -> NDArray[np.bool_]:
-    """Occupied cells in 8-connected clusters of fewer than ``max_cells`` cells."""
-    labels, n = ndimage.label(occupied, structure=np.ones((3, 3), dtype=bool))
-    if n == 0:
-        return np.zeros_like(occupied)
-    sizes = np.bincount(labels.ravel(), minlength=n + 1)
-    small = sizes < max_cells
-    small[0] = False
-    return small[labels]
 
 
 class FrontierExplorer:
@@ -286,7 +282,7 @@ class FrontierExplorer:
             passable = np.zeros(frame.shape, dtype=bool)
             for clearance_m in dict.fromkeys((p.clearance_m, 0.5 * p.clearance_m)):
                 if clearance_m < p.clearance_m and p.speck_cells > 0:
-                    room = room | _specks(occupied_known, p.speck_cells)
+                    room = room | obstacle_specks(occupied_known, max_cells=p.speck_cells)
                 radius = (robot.body_radius_m + clearance_m) / res
                 passable = configuration_space(room, radius) & free
                 source = self._source_cell(passable, frame, obs.pose.x_m, obs.pose.y_m)
@@ -387,13 +383,7 @@ class FrontierExplorer:
         return self._robot.body_radius_m + 0.5 * self._robot.sonar.range_m
 
     def _serves(self, frontier: NDArray[np.bool_], goal_rc: tuple[int, int], res: float) -> bool:
-        """Whether any frontier cell lies within reach of ``goal_rc``."""
-        k = math.ceil(self._reach_m() / res)
-        r0, c0 = max(goal_rc[0] - k, 0), max(goal_rc[1] - k, 0)
-        window = frontier[r0 : goal_rc[0] + k + 1, c0 : goal_rc[1] + k + 1]
-        rows, cols = np.nonzero(window)
-        d2 = (rows + r0 - goal_rc[0]) ** 2 + (cols + c0 - goal_rc[1]) ** 2
-        return bool(np.any(d2 <= (self._reach_m() / res) ** 2))
+        return serves_frontier(frontier, goal_rc, reach_cells=self._reach_m() / res)
 
     def _ban_near(self, frontier: NDArray[np.bool_], goal_rc: tuple[int, int], res: float) -> None:
         """Blacklist the frontier cells a goal serves: those within reach of it."""

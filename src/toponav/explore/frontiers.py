@@ -12,6 +12,7 @@ the goal of a frontier is the reachable cell nearest to the robot among those wi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -216,6 +217,32 @@ def rank_frontiers(
         )
     ranked.sort(key=lambda f: (f.cost, f.label))
     return ranked
+
+
+def serves_frontier(
+    frontier: NDArray[np.bool_], goal_rc: tuple[int, int], *, reach_cells: float
+) -> bool:
+    """Whether any ``frontier`` cell lies within ``reach_cells`` of ``goal_rc`` (centres)."""
+    k = math.ceil(reach_cells)
+    r0, c0 = max(goal_rc[0] - k, 0), max(goal_rc[1] - k, 0)
+    rows, cols = np.nonzero(frontier[r0 : goal_rc[0] + k + 1, c0 : goal_rc[1] + k + 1])
+    d2 = (rows + r0 - goal_rc[0]) ** 2 + (cols + c0 - goal_rc[1]) ** 2
+    return bool(np.any(d2 <= reach_cells * reach_cells))
+
+
+def obstacle_specks(occupied: NDArray[np.bool_], *, max_cells: int) -> NDArray[np.bool_]:
+    """Occupied cells in 8-connected clusters of fewer than ``max_cells`` cells.
+
+    Oblique echoes leave such specks in open space; a planner that cannot reach anything
+    may ignore them (its controller still sees real obstacles with the sonars).
+    """
+    labels, n = ndimage.label(occupied, structure=_EIGHT)
+    if n == 0:
+        return np.zeros(np.shape(occupied), dtype=bool)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    small = sizes < max_cells
+    small[0] = False
+    return small[labels]
 
 
 @njit(cache=True)
