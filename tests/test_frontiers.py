@@ -125,7 +125,8 @@ def test_goal_must_see_its_frontier_through_no_wall():
     labels = np.zeros((12, 20), np.int32)
     labels[6, 12] = 1
     seen = rank_frontiers(labels, 1, dist, 0.01, reach_cells=4.0)
-    assert seen and seen[0].goal_rc[1] >= 8  # without the test: a goal next to the wall
+    assert seen  # without the sight test: a goal next to the wall
+    assert seen[0].goal_rc[1] >= 8
     blind = rank_frontiers(labels, 1, dist, 0.01, reach_cells=4.0, blocked=blocked)
     assert blind == []
     labels[6, 12] = 0
