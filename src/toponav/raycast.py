@@ -41,7 +41,6 @@ from toponav.errors import InvalidParameterError
 __all__ = [
     "cast_ray",
     "cast_ray_cell_kernel",
-    "cast_ray_flat_kernel",
     "cast_ray_kernel",
     "cast_ray_padded_kernel",
     "first_hit_distance",
@@ -159,7 +158,7 @@ def pad_blocked(blocked: ArrayLike) -> NDArray[np.bool_]:
 
 @njit(cache=True)
 def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t):  # noqa: PLR0917
-    """The traversal of :func:`cast_ray_flat_kernel` from a known free start cell.
+    """The traversal of :func:`cast_ray_padded_kernel` from a known free start cell.
 
     ``idx`` is the start cell's index in the flattened padded raster and ``(frac_u, frac_v)``
     the start point's offset inside it: the sonar ring finds them once per sonar and casts
@@ -221,31 +220,23 @@ def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t)
 
 
 @njit(cache=True)
-def cast_ray_flat_kernel(flat, stride, n_rows_padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
-    """:func:`cast_ray_kernel` on a flattened :func:`pad_blocked` raster, no bounds checks.
+def cast_ray_padded_kernel(padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
+    """:func:`cast_ray_kernel` on a :func:`pad_blocked` raster, without bounds checks.
 
-    ``flat = padded.reshape(-1)``, ``stride = padded.shape[1]``, ``n_rows_padded =
-    padded.shape[0]``; coordinates are those of the *unpadded* raster. Same traversal and
-    results as :func:`cast_ray_kernel`, with a third of its per-ray overhead: the inner loop
-    of the sonar ring, which flattens once per scan.
+    Coordinates are those of the *unpadded* raster; same traversal and results as
+    :func:`cast_ray_kernel` (tested), with a third of its per-ray overhead. The sonar ring
+    calls :func:`cast_ray_cell_kernel` directly, locating each sensor's cell once.
     """
+    stride = padded.shape[1]
+    flat = np.ascontiguousarray(padded).reshape(padded.shape[0] * stride)
     col = math.floor(u0)
     row = math.floor(v0)
-    if row < -1 or col < -1 or row > n_rows_padded - 2 or col > stride - 2:
+    if row < -1 or col < -1 or row > padded.shape[0] - 2 or col > stride - 2:
         return 0.0, 0.0, 0.0
     idx = (row + 1) * stride + col + 1
     if flat[idx]:
         return 0.0, 0.0, 0.0
-    return cast_ray_cell_kernel(
-        flat, stride, idx, u0 - col, v0 - row, dir_u, dir_v, max_t
-    )
-
-
-@njit(cache=True)
-def cast_ray_padded_kernel(padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
-    """:func:`cast_ray_flat_kernel` taking the 2-D :func:`pad_blocked` raster."""
-    flat = np.ascontiguousarray(padded).reshape(padded.shape[0] * padded.shape[1])
-    return cast_ray_flat_kernel(flat, padded.shape[1], padded.shape[0], u0, v0, dir_u, dir_v, max_t)
+    return cast_ray_cell_kernel(flat, stride, idx, u0 - col, v0 - row, dir_u, dir_v, max_t)
 
 
 @njit(cache=True)
