@@ -17,6 +17,10 @@ Two queries, each as an ``@njit`` kernel over plain arrays and as a validating P
   through the grid vertex between two diagonal blocked cells is therefore **not** clear, and
   the test is made conservative by ``1e-9`` cells against rounding.
 
+The sonar's hot loop uses the same traversal on a raster with a blocked one-cell border
+(:func:`pad_blocked`, :func:`cast_ray_padded_kernel`, :func:`cast_ray_cell_kernel`): flat
+indexing without bounds checks, about 3x cheaper per ray than numba's 2-D indexing.
+
 The Python wrappers ``first_hit_distance`` and ``segment_is_clear`` are also callable from
 other numba code: an :func:`numba.extending.overload` maps them to the kernels, so
 ``from toponav.raycast import segment_is_clear`` works inside and outside ``@njit``.
