@@ -18,10 +18,12 @@ only state (which waypoint is next, which way the robot is turning away from an 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from toponav.explore.behaviours import (
@@ -62,6 +64,28 @@ def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command
     return Command(v, omega)
 
 
+@njit(cache=True)
+def _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit):  # pragma: no cover - compiled
+    best = np.inf
+    for k in range(ranges.shape[0]):
+        if ranges[k] < range_m and cos_a[k] > cos_limit:
+            best = min(best, ranges[k] / cos_a[k])
+    return best
+
+
+@njit(cache=True)
+def _swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, half):  # noqa: PLR0917  # pragma: no cover
+    best = np.inf
+    for k in range(ranges.shape[0]):
+        if ranges[k] >= range_m or cos_a[k] <= 0.0:
+            continue
+        reach = radius + ranges[k]
+        y = reach * sin_a[k]
+        if abs(y) < half:
+            best = min(best, reach * cos_a[k] - math.sqrt(half * half - y * y))
+    return max(best, 0.0)
+
+
 def sonar_travel_m(
     ranges_m: NDArray[np.float64], geometry: SonarGeometry, *, max_angle_rad: float
 ) -> float:
@@ -70,11 +94,9 @@ def sonar_travel_m(
     Echoes of sonars more than ``max_angle_rad`` off the heading are ignored; without any
     echo the result is ``inf``. See the module docstring for the plane model.
     """
-    cos_limit = math.cos(max_angle_rad)
-    hit = (ranges_m < geometry.range_m) & (geometry.cos_a > cos_limit)
-    if not hit.any():
-        return math.inf
-    return float(np.min(ranges_m[hit] / geometry.cos_a[hit]))
+    return float(
+        _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
+    )
 
 
 def swept_travel_m(
@@ -91,18 +113,16 @@ def swept_travel_m(
     ``x - sqrt(r'^2 - y^2)`` of travel. Unlike :func:`sonar_travel_m` this ignores the jambs
     of a door the robot drives through, and a wall it drives along.
     """
-    hit = (ranges_m < geometry.range_m) & (geometry.cos_a > 0.0)
-    if not hit.any():
-        return math.inf
-    reach = body_radius_m + ranges_m[hit]
-    x = reach * geometry.cos_a[hit]
-    y = reach * geometry.sin_a[hit]
-    half = body_radius_m + lateral_margin_m
-    inside = np.abs(y) < half
-    if not inside.any():
-        return math.inf
-    travel = x[inside] - np.sqrt(half * half - y[inside] ** 2)
-    return float(max(np.min(travel), 0.0))
+    return float(
+        _swept_travel_kernel(
+            ranges_m,
+            geometry.cos_a,
+            geometry.sin_a,
+            geometry.range_m,
+            body_radius_m,
+            body_radius_m + lateral_margin_m,
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -168,10 +188,14 @@ def follow_step(
         )
         if travel < params.block_distance_m and travel < dist:
             return index, Command(0.0, 0.0), "blocked"
-    drive = DriveParams(
-        turn_gain_per_s=params.heading_gain_per_s, turn_in_place_rad=params.turn_in_place_rad
-    )
+    drive = _drive_params(params.heading_gain_per_s, params.turn_in_place_rad)
     return index, heading_command(pose.theta_rad, heading, robot, drive), "driving"
+
+
+@functools.lru_cache(maxsize=8)
+def _drive_params(gain_per_s: float, turn_in_place_rad: float) -> DriveParams:
+    # Built once per tuning, not per 32 ms step (its validation costs more than the step).
+    return DriveParams(turn_gain_per_s=gain_per_s, turn_in_place_rad=turn_in_place_rad)
 
 
 @dataclass(frozen=True)

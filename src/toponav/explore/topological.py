@@ -35,7 +35,6 @@ from typing import Any
 
 import numpy as np
 from numba import njit
-from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.explore import graph_nav as gn
@@ -46,7 +45,7 @@ from toponav.mapping import OccupancyGrid
 from toponav.raycast import segment_is_clear
 from toponav.robot import RobotSpec
 from toponav.types import Command, Observation
-from toponav.world.reachability import body_footprint, configuration_free
+from toponav.world.reachability import configuration_free
 
 
 @njit(cache=True)
@@ -147,6 +146,60 @@ def _expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr,
     return added
 
 
+@njit(cache=True)
+def _frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  # noqa: PLR0917  # pragma: no cover
+    """Frontier cells (unknown, next to known free, not echo, not given up) in a disc."""
+    rows, cols = lo.shape
+    r0 = math.floor(v)
+    c0 = math.floor(u)
+    count = 0
+    for i in range(dr.shape[0]):
+        r = r0 + dr[i]
+        c = c0 + dc[i]
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c] or echo[r, c]:
+            continue
+        if lo[r, c] < free_thr or lo[r, c] > occ_thr:
+            continue
+        found = False
+        for a in range(r - 1, r + 2):
+            for b in range(c - 1, c + 2):
+                if lo[a, b] < free_thr and not echo[a, b]:
+                    found = True
+        if found:
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def _segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: PLR0917  # pragma: no cover
+    """Whether an occupied or echo cell comes within ``radius`` of the segment (cells).
+
+    Conservative: the distance to a cell is taken from its centre minus half its diagonal.
+    """
+    rows, cols = lo.shape
+    reach = radius + 1.0
+    top = max(math.floor(min(v0, v1) - reach), 0)
+    bottom = min(math.floor(max(v0, v1) + reach), rows - 1)
+    left = max(math.floor(min(u0, u1) - reach), 0)
+    right = min(math.floor(max(u0, u1) + reach), cols - 1)
+    du = u1 - u0
+    dv = v1 - v0
+    ll = du * du + dv * dv
+    limit = radius + 0.7071
+    for r in range(top, bottom + 1):
+        for c in range(left, right + 1):
+            if not (lo[r, c] > occ_thr or echo[r, c]):
+                continue
+            pu = c + 0.5 - u0
+            pv = r + 0.5 - v0
+            t = 0.0 if ll == 0.0 else max(0.0, min(1.0, (pu * du + pv * dv) / ll))
+            eu = pu - t * du
+            ev = pv - t * dv
+            if eu * eu + ev * ev < limit * limit:
+                return True
+    return False
+
+
 @dataclass(frozen=True)
 class TopologicalParams:
     """Parameters of :class:`TopologicalExplorer` (units in the names).
@@ -193,8 +246,8 @@ class TopologicalParams:
         A frontier cell still unknown after this much time (simulated seconds, summed over
         visits) close to the robot is given up.
     max_goal_visits : int
-        Frontier cells still near a goal after the robot reached it this many times are
-        given up.
+        Frontier cells still near a goal after the robot reached it (or was blocked on the
+        way to it) this many times are given up.
     give_up_radius_fraction : float
         "Close": within this fraction of (sonar range + body radius) of the robot centre.
     recheck_period_s : float
@@ -292,6 +345,7 @@ class _Plan:
     index: int = 0
     next_check_s: float = 0.0
     goal_cells: int = 0  # frontier cells near the goal when it was chosen
+    bare: bool = False  # planned on the bare C-space (no margin, no echo cells)
 
 
 class TopologicalExplorer:
@@ -340,6 +394,7 @@ class TopologicalExplorer:
             "no_join": 0,
             "fallback_goals": 0,
             "collided": 0,
+            "bare_replans": 0,
         }
         self._graph = None
         self._entities = {"grid_cells": 0, "graph_nodes": 0, "graph_edges": 0}
@@ -439,7 +494,6 @@ class TopologicalExplorer:
             self._growth_min = p.growth_min_cells
         self._config_radius_cells = (robot.body_radius_m + p.clearance_margin_m) / res
         self._body_radius_cells = robot.body_radius_m / res
-        self._footprint = body_footprint(self._body_radius_cells)
         self._exposure_s = np.zeros(grid.shape, dtype=np.float32)
         self._near_dr, self._near_dc = gn.disc_offsets(p.give_up_radius_fraction * sense_m / res)
         self._ignored = np.zeros(grid.shape, dtype=bool)
@@ -508,7 +562,7 @@ class TopologicalExplorer:
         plan.index = index
         if event == "arrived":
             self._events["arrived"] += 1
-            self._count_visit(grid, plan.path.goal_xy_m)
+            self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
             self._to_normal(t)
             return None
         if obs.collided:
@@ -519,6 +573,9 @@ class TopologicalExplorer:
             plan.next_check_s = t + self.params.recheck_period_s
             if self._goal_explored(grid, plan):
                 self._events["goal_seen"] += 1
+                # Also a visit: a goal "seen" again and again without being reached is given
+                # up like one reached in vain.
+                self._count_visit(grid, plan.path.goal_xy_m)
                 self._to_normal(t)
                 return None
             if not self._segment_still_clear(grid, obs, plan):
@@ -526,6 +583,10 @@ class TopologicalExplorer:
                 event = "blocked"
         if event == "blocked":
             self._events["blocked"] += 1
+            # A blocked attempt counts as a visit of its goal, and a blocked bare-C-space
+            # plan as all of them: a goal behind a wall the grid cleared by mistake is given
+            # up instead of drawing the robot back for ever.
+            self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
             self._blocked_times = [
                 s for s in self._blocked_times if t - s < self.params.growth_window_s
             ]
@@ -569,14 +630,27 @@ class TopologicalExplorer:
         return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
 
     def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
-        xy = np.array([xy_m], dtype=float)
-        return int(gn.count_in_discs(self._frontier(grid), grid.frame, xy, self._goal_radius_m)[0])
+        u, v = (float(a) for a in grid.frame.world_to_image(*xy_m))
+        return int(
+            _frontier_count_kernel(
+                grid.log_odds,
+                self._echo,
+                self._ignored,
+                u,
+                v,
+                self._goal_dr,
+                self._goal_dc,
+                grid.model.free_threshold,
+                grid.model.occupied_threshold,
+            )
+        )
 
     def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: _Plan) -> bool:
         """Whether the body can still drive from here to the next waypoint in the current grid.
 
-        Only known obstacles count (grown by the body radius), in a window around the segment,
-        so the check costs a few hundred cells rather than the whole grid.
+        Known obstacles (occupied cells and echo cells) within a body radius of the segment
+        block it; the first half body radius is skipped (the robot may stand close to a wall
+        after normal move). A small kernel over the cells around the segment only.
         """
         if plan.index >= len(plan.path.waypoints_xy_m):
             return True
@@ -584,25 +658,22 @@ class TopologicalExplorer:
         x1, y1 = plan.path.waypoints_xy_m[plan.index]
         u0, v0 = (float(a) for a in frame.world_to_image(obs.pose.x_m, obs.pose.y_m))
         u1, v1 = (float(a) for a in frame.world_to_image(x1, y1))
-        k = self._footprint.shape[0] // 2 + 1
-        r0 = max(int(min(v0, v1)) - k, 0)
-        r1 = min(int(max(v0, v1)) + k + 1, frame.rows)
-        c0 = max(int(min(u0, u1)) - k, 0)
-        c1 = min(int(max(u0, u1)) + k + 1, frame.cols)
-        window = (grid.log_odds[r0:r1, c0:c1] > grid.model.occupied_threshold) | self._echo[
-            r0:r1, c0:c1
-        ]
-        if not window.any():
-            return True
-        blocked = ndimage.binary_dilation(window, structure=self._footprint)
-        # The robot's own cell may touch a grown obstacle (it drives close to walls in
-        # normal move); start the test a body radius along the segment.
         length = math.hypot(u1 - u0, v1 - v0)
         skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
-        us, vs = u0 + (u1 - u0) * skip, v0 + (v1 - v0) * skip
-        return segment_is_clear(blocked, us - c0, vs - r0, u1 - c0, v1 - r0)
+        return not _segment_blocked_kernel(
+            grid.log_odds,
+            self._echo,
+            grid.model.occupied_threshold,
+            u0 + (u1 - u0) * skip,
+            v0 + (v1 - v0) * skip,
+            u1,
+            v1,
+            self._body_radius_cells,
+        )
 
-    def _count_visit(self, grid: OccupancyGrid, goal_xy_m: tuple[float, float]) -> None:
+    def _count_visit(
+        self, grid: OccupancyGrid, goal_xy_m: tuple[float, float], strikes: int = 1
+    ) -> None:
         """Frontier cells still in the disc of a goal the robot reached count one visit.
 
         After ``max_goal_visits`` visits they are given up: the guarantee that no goal can
@@ -615,7 +686,7 @@ class TopologicalExplorer:
         rr, cc = rr[ok], cc[ok]
         hit = self._frontier(grid)[rr, cc]
         rr, cc = rr[hit], cc[hit]
-        self._visits[rr, cc] += 1
+        self._visits[rr, cc] += strikes
         stale = self._visits[rr, cc] >= self.params.max_goal_visits
         self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
         self._ignored[rr, cc] |= stale
@@ -654,50 +725,28 @@ class TopologicalExplorer:
 
     # -- planning --------------------------------------------------------------------------------
     def _replan(self, grid: OccupancyGrid, obs: Observation) -> bool:
-        """Build the graph, choose a goal, plan A*; ``True`` when a path is being followed."""
-        from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
+        """Build the graph, choose a goal, plan A*; ``True`` when a path is being followed.
 
+        First on the cautious configuration space (body radius + ``clearance_margin_m``,
+        echo cells as obstacles); when that reaches no goal, once more on the bare one (body
+        radius only, grid obstacles only): a tight door that the margin or a stray echo
+        closes must not end the exploration. Only when both reach nothing is the arena
+        ``complete``.
+        """
         t = obs.t_s
         wall0 = time.perf_counter()
-        free = grid.free_mask()
-        occupied = grid.occupied_mask()
-        unknown = ~(free | occupied)
-        # Plan on the grid's free cells minus every cell that ever echoed (see _mark_echoes).
-        free = free & ~self._echo
-        occupied = occupied | self._echo
-        config = configuration_free(~free, self._config_radius_cells)
-        topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
-        graph = gn.as_simple_graph(topo)
-        self._graph = topo
-        self._decisions += 1
-        n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
-        self._rebuilds.append((float(t), n_nodes, n_edges))
-        self._entities = {
-            "grid_cells": int(np.count_nonzero(config)),
-            "graph_nodes": n_nodes,
-            "graph_edges": n_edges,
-        }
-        frontier = gn.frontier_mask(
-            free, unknown, self._ignored, min_piece_cells=self.params.min_frontier_piece_cells
-        )
-        path = self._choose_path(
-            graph,
-            frontier=frontier,
-            free=free,
-            occupied=occupied,
-            config=config,
-            grid=grid,
-            obs=obs,
-        )
+        path, frontier, unknown = self._plan_on(grid, obs, cautious=True)
+        bare = False
+        if path is None and not self._no_join:
+            self._events["bare_replans"] += 1
+            bare = True
+            path, frontier, unknown = self._plan_on(grid, obs, cautious=False)
         self._planning_wall_s += time.perf_counter() - wall0
         if path is not None:
             self._mode = "follow"
-            goal_cells = int(
-                gn.count_in_discs(
-                    frontier, grid.frame, np.array([path.goal_xy_m]), self._goal_radius_m
-                )[0]
-            )
-            self._plan = _Plan(path, 0, t + self.params.recheck_period_s, goal_cells)
+            # Counted like the on-the-way check counts it (_goal_explored), so the two agree.
+            goal_cells = self._frontier_near(grid, path.goal_xy_m)
+            self._plan = _Plan(path, 0, t + self.params.recheck_period_s, goal_cells, bare)
             return True
         if self._no_join:
             # The robot sees no node in a straight line: move on and try again later.
@@ -715,6 +764,44 @@ class TopologicalExplorer:
         )
         return False
 
+    def _plan_on(self, grid: OccupancyGrid, obs: Observation, *, cautious: bool):
+        """One graph build + goal choice + A* on the cautious or the bare C-space."""
+        from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
+
+        free = grid.free_mask()
+        occupied = grid.occupied_mask()
+        unknown = ~(free | occupied)
+        radius = self._config_radius_cells if cautious else self._body_radius_cells
+        if cautious:
+            # Plan on the grid's free cells minus every cell that echoed (see _mark_echoes).
+            free = free & ~self._echo
+            occupied = occupied | self._echo
+        config = configuration_free(~free, radius)
+        topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
+        graph = gn.as_simple_graph(topo)
+        self._graph = topo
+        self._decisions += 1
+        n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
+        self._rebuilds.append((float(obs.t_s), n_nodes, n_edges))
+        self._entities = {
+            "grid_cells": int(np.count_nonzero(config)),
+            "graph_nodes": n_nodes,
+            "graph_edges": n_edges,
+        }
+        frontier = gn.frontier_mask(
+            free, unknown, self._ignored, min_piece_cells=self.params.min_frontier_piece_cells
+        )
+        path = self._choose_path(
+            graph,
+            frontier=frontier,
+            free=free,
+            occupied=occupied,
+            config=config,
+            grid=grid,
+            obs=obs,
+        )
+        return path, frontier, unknown
+
     def _choose_path(
         self, graph, *, frontier, free, occupied, config, grid, obs
     ) -> gn.PlannedPath | None:
@@ -729,10 +816,8 @@ class TopologicalExplorer:
         # (normal move) may only have clear lines through cells next to known obstacles.
         self._no_join = False
         links: list = []
-        for blocked in (
-            ~configuration_free(~free, self._body_radius_cells),
-            ~configuration_free(occupied, self._body_radius_cells),
-        ):
+        for mask_of in (lambda: ~free, lambda: occupied):
+            blocked = ~configuration_free(mask_of(), self._body_radius_cells)
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
