@@ -97,7 +97,12 @@ def _disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.in
 
 @njit(cache=True)
 def _sweep_kernel(passable, cost, max_sweeps):  # pragma: no cover - compiled
-    """Gauss-Seidel raster sweeps over all 8 neighbours until nothing changes."""
+    """Gauss-Seidel raster sweeps over all 8 neighbours until nothing changes.
+
+    Cells that are not passable hold ``inf`` and never change, so a neighbour needs no
+    passability test: ``inf + step`` never improves anything. The first and last rows and
+    columns take the bounds-checked path; the interior the unrolled one.
+    """
     rows, cols = cost.shape
     diag = math.sqrt(2.0)
     sweeps = 0
@@ -106,6 +111,7 @@ def _sweep_kernel(passable, cost, max_sweeps):  # pragma: no cover - compiled
         forward = sweeps % 2 == 0
         for i in range(rows):
             r = i if forward else rows - 1 - i
+            edge_row = r == 0 or r == rows - 1
             for j in range(cols):
                 c = j if forward else cols - 1 - j
                 if not passable[r, c]:
@@ -113,20 +119,28 @@ def _sweep_kernel(passable, cost, max_sweeps):  # pragma: no cover - compiled
                 v = cost[r, c]
                 if v == 0.0:
                     continue
-                for dr in (-1, 0, 1):
-                    rr = r + dr
-                    if rr < 0 or rr >= rows:
-                        continue
-                    for dc in (-1, 0, 1):
-                        cc = c + dc
-                        if (dr == 0 and dc == 0) or cc < 0 or cc >= cols:
+                old = v
+                if edge_row or c == 0 or c == cols - 1:
+                    for dr in (-1, 0, 1):
+                        rr = r + dr
+                        if rr < 0 or rr >= rows:
                             continue
-                        if not passable[rr, cc]:
-                            continue
-                        step = diag if (dr != 0 and dc != 0) else 1.0
-                        cand = cost[rr, cc] + step
-                        v = min(v, cand)
-                if v < cost[r, c]:
+                        for dc in (-1, 0, 1):
+                            cc = c + dc
+                            if (dr == 0 and dc == 0) or cc < 0 or cc >= cols:
+                                continue
+                            step = diag if (dr != 0 and dc != 0) else 1.0
+                            v = min(v, cost[rr, cc] + step)
+                else:
+                    v = min(v, cost[r - 1, c] + 1.0)
+                    v = min(v, cost[r + 1, c] + 1.0)
+                    v = min(v, cost[r, c - 1] + 1.0)
+                    v = min(v, cost[r, c + 1] + 1.0)
+                    v = min(v, cost[r - 1, c - 1] + diag)
+                    v = min(v, cost[r - 1, c + 1] + diag)
+                    v = min(v, cost[r + 1, c - 1] + diag)
+                    v = min(v, cost[r + 1, c + 1] + diag)
+                if v < old:
                     cost[r, c] = v
                     changed = True
         sweeps += 1
