@@ -4,130 +4,25 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from tests.sonar_rooms import (
+    RES,
+    ROBOT,
+    ROBOT_DIFFUSE,
+    N,
+    centre_distance,
+    face_cells,
+    head_on,
+    room_ranges,
+    square_room,
+    turn_in_place,
+)
 
 from toponav.errors import InvalidParameterError, OutOfMapError
 from toponav.frame import GridFrame
-from toponav.mapping import InverseSonarModel, OccupancyGrid
-from toponav.robot import load_robot
+from toponav.mapping import OccupancyGrid
 from toponav.simulator import Simulator
 from toponav.types import Command, Pose
 from toponav.world.core import World
-
-RES = 0.01
-N = 40  # a 0.40 m square map
-WALL = 3  # wall thickness in cells: the free room is [0.03, 0.37]^2
-ROBOT = load_robot("khepera")
-
-
-def square_room():
-    occupied = np.zeros((N, N), bool)
-    occupied[:WALL] = occupied[-WALL:] = True
-    occupied[:, :WALL] = occupied[:, -WALL:] = True
-    return occupied, GridFrame((N, N), RES)
-
-
-def room_ranges(pose, robot=ROBOT, *, rng=None, lo=WALL * RES, hi=(N - WALL) * RES):
-    """Exact ranges in the square room [lo, hi]^2: nearest wall hit of each cone's rays.
-
-    Like the simulated sonar: a ray meeting its wall at more than ``max_incidence_rad`` from
-    the wall normal returns no echo (a specular reflection).
-    """
-    sonar = robot.sonar
-    cos_max = -1.0 if sonar.max_incidence_rad is None else math.cos(sonar.max_incidence_rad)
-    out = np.empty(sonar.count)
-    for k, mount in enumerate(sonar.angles_rad()):
-        phi = pose.theta_rad + mount
-        sx = pose.x_m + robot.body_radius_m * math.cos(phi)
-        sy = pose.y_m + robot.body_radius_m * math.sin(phi)
-        best = sonar.range_m
-        for off in sonar.ray_offsets_rad():
-            dx, dy = math.cos(phi + off), math.sin(phi + off)
-            # the wall the ray meets first, and the ray's cosine to that wall's normal
-            hits = [
-                ((hi - s) / d if d > 0 else (lo - s) / d, abs(d))
-                for s, d in ((sx, dx), (sy, dy))
-                if abs(d) > 1e-12
-            ]
-            t, cos_inc = min(hits)
-            if cos_inc >= cos_max:
-                best = min(best, t)
-        out[k] = best
-    if rng is not None:
-        noisy = out + rng.normal(0.0, sonar.noise_std_m, out.shape)
-        out = np.where(out < sonar.range_m, np.clip(noisy, 0.0, sonar.range_m), out)
-    return out
-
-
-def centre_distance(frame, x, y):
-    rows, cols = np.mgrid[0 : frame.rows, 0 : frame.cols]
-    cx, cy = frame.cell_to_world(rows, cols)
-    return np.hypot(cx - x, cy - y)
-
-
-def face_cells(occupied):
-    """Occupied cells with a free 4-neighbour: the wall surface the sonars can see."""
-    free = ~occupied
-    near_free = np.zeros_like(occupied)
-    near_free[1:] |= free[:-1]
-    near_free[:-1] |= free[1:]
-    near_free[:, 1:] |= free[:, :-1]
-    near_free[:, :-1] |= free[:, 1:]
-    return occupied & near_free
-
-
-def head_on(occupied, frame, x, y, *, max_angle_rad, max_dist_m):
-    """Wall-surface cells seen from (x, y) within max_angle_rad of their wall's normal."""
-    face = face_cells(occupied)
-    free = (~occupied).astype(float)
-    # inward normal (world x right, y up) from the free 4-neighbours
-    nx = np.zeros(occupied.shape)
-    ny = np.zeros(occupied.shape)
-    nx[:, :-1] += free[:, 1:]
-    nx[:, 1:] -= free[:, :-1]
-    ny[1:] += free[:-1]
-    ny[:-1] -= free[1:]
-    rows, cols = np.mgrid[0 : frame.rows, 0 : frame.cols]
-    cx, cy = frame.cell_to_world(rows, cols)
-    vx, vy = x - cx, y - cy
-    dist = np.hypot(vx, vy)
-    norm = np.hypot(nx, ny) * np.maximum(dist, 1e-12)
-    cos_angle = (vx * nx + vy * ny) / np.maximum(norm, 1e-12)
-    return face & (cos_angle >= math.cos(max_angle_rad)) & (dist <= max_dist_m)
-
-
-def turn_in_place(grid, x, y, *, turns=1, step_deg=1.0, rng=None, robot=ROBOT):
-    for theta in np.deg2rad(np.arange(0.0, 360.0 * turns, step_deg)):
-        pose = Pose(x, y, float(theta))
-        grid.update(pose, room_ranges(pose, robot, rng=rng))
-
-
-def cone_membership(frame, pose, robot=ROBOT, *, margin_cells=0.0, ranges=None):
-    """Cells whose centre lies in some cone (grown by margin_cells) or under the body.
-
-    With ``ranges``, each cone ends just short of its reading (its free part).
-    """
-    rows, cols = np.mgrid[0 : frame.rows, 0 : frame.cols]
-    cx, cy = frame.cell_to_world(rows, cols)
-    res = frame.resolution_m
-    half = robot.sonar.aperture_rad / 2.0
-    reach = robot.sonar.range_m + 2.0 * res
-    member = np.hypot(cx - pose.x_m, cy - pose.y_m) < robot.body_radius_m
-    for k, mount in enumerate(robot.sonar.angles_rad()):
-        if ranges is not None:
-            reach = ranges[k] - 1e-9
-        phi = pose.theta_rad + mount
-        ax, ay = math.cos(phi), math.sin(phi)
-        px = cx - (pose.x_m + robot.body_radius_m * ax)
-        py = cy - (pose.y_m + robot.body_radius_m * ay)
-        t = px * ax + py * ay
-        s = np.abs(-px * ay + py * ax)
-        m = margin_cells * res
-        inside = (t >= -m) & (s * math.cos(half) - t * math.sin(half) <= m)
-        member |= inside & (np.hypot(px, py) < reach)
-    return member
-
-
-ROBOT_DIFFUSE = replace(ROBOT, sonar=replace(ROBOT.sonar, max_incidence_rad=None))
 
 
 def test_turning_in_place_marks_walls_in_range_and_the_space_between():
@@ -169,23 +64,6 @@ def test_turning_in_place_with_specular_sonar_marks_the_walls_it_faces():
     assert np.count_nonzero(grid.occupied_mask() & ~occupied) <= 0.1 * (front & in_range).sum()
 
 
-@pytest.mark.parametrize("theta", [0.0, 0.3, 1.1, 2.6])
-def test_one_scan_changes_only_cells_in_its_cones(theta):
-    _, frame = square_room()
-    pose = Pose(0.17, 0.15, theta)
-    grid = OccupancyGrid(frame, ROBOT)
-    ranges = room_ranges(pose)
-    grid.update(pose, ranges)
-    changed = grid.log_odds != 0.0
-    # a cell counts when its inscribed disc (half a cell) meets the cone
-    allowed = cone_membership(frame, pose, margin_cells=0.5 + 1e-9)
-    assert changed.sum() > 300
-    assert not np.any(changed & ~allowed)
-    # and every cell inside a cone nearer than its echo was cleared
-    core = cone_membership(frame, pose, ranges=ranges)
-    assert np.all(grid.log_odds[core] < 0.0)
-
-
 def test_body_cells_are_free_after_an_update():
     _, frame = square_room()
     grid = OccupancyGrid.from_masks(
@@ -223,38 +101,6 @@ def test_noisy_repeated_scans_converge_to_the_true_walls():
     assert np.mean(grid.free_mask()[front]) > 0.9
     # nothing free is believed occupied except at most a few cells right at the walls
     assert np.count_nonzero(grid.occupied_mask() & ~occupied) <= 0.08 * front.sum()
-
-
-def test_max_range_readings_mark_nothing_occupied():
-    frame = GridFrame((100, 100), RES)
-    grid = OccupancyGrid(frame, ROBOT)
-    for theta in np.linspace(0.0, 2 * math.pi, 40):
-        grid.update(Pose(0.5, 0.5, float(theta)), np.full(24, ROBOT.sonar.range_m))
-    assert grid.occupied_count() == 0
-    assert not grid.occupied_mask().any()
-    seen = centre_distance(frame, 0.5, 0.5) < ROBOT.body_radius_m + ROBOT.sonar.range_m - RES
-    assert np.all(grid.free_mask()[seen])
-    # readings beyond range_m count as max range too
-    grid.update(Pose(0.5, 0.5, 0.0), np.full(24, 2 * ROBOT.sonar.range_m))
-    assert grid.occupied_count() == 0
-
-
-def test_max_range_does_not_erase_a_known_wall():
-    _, frame = square_room()
-    grid = OccupancyGrid(frame, ROBOT)
-    turn_in_place(grid, 0.12, 0.14)
-    walls = grid.occupied_mask().copy()
-    # a specular "no echo" look at the same walls must not clear them
-    for theta in np.deg2rad(np.arange(0.0, 360.0, 5.0)):
-        grid.update(Pose(0.12, 0.14, float(theta)), np.full(24, ROBOT.sonar.range_m))
-    assert np.all(grid.occupied_mask()[walls])
-    # without the rule it would
-    model = InverseSonarModel(max_range_stops_at_occupied=False)
-    plain = OccupancyGrid.from_log_odds(frame, ROBOT, grid.log_odds, model)
-    for _ in range(20):
-        for theta in np.deg2rad(np.arange(0.0, 360.0, 5.0)):
-            plain.update(Pose(0.12, 0.14, float(theta)), np.full(24, ROBOT.sonar.range_m))
-    assert not np.all(plain.occupied_mask()[walls])
 
 
 def test_clamping_lets_a_cell_change_its_mind():
@@ -371,24 +217,6 @@ def test_bad_ranges_are_rejected_and_change_nothing(ranges, match):
     assert np.all(grid.log_odds == 0.0)
 
 
-@pytest.mark.parametrize(
-    "kwargs",
-    [
-        {"log_odds_free": 0.1},
-        {"log_odds_occupied": -0.1},
-        {"log_odds_free_max_range": 0.1},
-        {"band_m": 0.0},
-        {"log_odds_min": -0.1},
-        {"occupied_threshold": 5.0},
-        {"free_threshold": float("nan")},
-    ],
-)
-def test_bad_model_parameters_name_themselves(kwargs):
-    (name,) = kwargs
-    with pytest.raises(InvalidParameterError, match=name):
-        InverseSonarModel(**kwargs)
-
-
 def test_from_masks_and_from_probability():
     _, frame = square_room()
     free = np.zeros((N, N), bool)
@@ -430,20 +258,6 @@ def test_update_of_a_scan_stays_within_budget():
         grid.update(pose, ranges)
         times.append(time.perf_counter() - t0)
     assert float(np.median(times)) < 200e-6
-
-
-def test_max_range_clears_no_further_than_its_floor():
-    frame = GridFrame((100, 100), RES)
-    grid = OccupancyGrid(frame, ROBOT)
-    for _ in range(30):
-        grid.update(Pose(0.5, 0.5, 0.0), np.full(24, ROBOT.sonar.range_m))
-    under = centre_distance(frame, 0.5, 0.5) < ROBOT.body_radius_m
-    assert np.all(grid.log_odds[under] == grid.model.log_odds_min)
-    assert grid.log_odds[~under].min() == grid.model.log_odds_floor_max_range
-    # a real echo further away is stronger evidence and goes below that floor
-    for _ in range(30):
-        grid.update(Pose(0.5, 0.5, 0.0), np.full(24, 0.14))
-    assert grid.log_odds[~under].min() == grid.model.log_odds_min
 
 
 def test_simulated_robot_turning_in_place_maps_the_walls_it_faces():

@@ -1,376 +1,35 @@
 """The occupancy grid the robot learns from its sonar ring (Szabo, section 2.1).
 
-Sensor interpretation, integration over time and the global grid of the paper follow
-Moravec & Elfes (1985) and Elfes (1989) in the log-odds form of Thrun, Burgard & Fox,
-*Probabilistic Robotics* (2005), Table 9.1 (``occupancy_grid_mapping``): every reading adds
-the log-odds of an inverse sensor model to each cell of its cone, which is Bayes' rule under
-the assumption that readings are independent given the map. The prior is 0 (p = 0.5).
-
-The inverse sonar model (:class:`InverseSonarModel`) for a reading ``d`` of a cone with apex
-at the sensor on the body edge:
-
-* cells inside the cone nearer than ``d`` get ``log_odds_free`` (the echo came from further
-  away, so nothing is there);
-* cells inside the cone whose distance lies in ``[d, d + band)`` get ``log_odds_occupied``
-  (something at the echo distance reflected; which cell of the arc is unknown, so the
-  whole arc gets the evidence);
-* a max-range reading (``d >= range_m``) clears the cone up to ``range_m`` with the weaker
-  ``log_odds_free_max_range`` and marks nothing occupied: no echo may also mean a specular
-  reflection off an oblique wall, so it is weaker evidence than a short reading, and (with
-  ``max_range_stops_at_occupied``) it clears only up to the nearest cell already held occupied.
-
-A cell belongs to a cone when its inscribed disc (half a cell) meets the cone, so the cones of
-neighbouring sensors, whose apexes sit apart on the rim, leave no uncovered strip between them.
-The occupied weight is smaller than the free one on purpose: the arc of an oblique echo also
-crosses the free cells just in front of the wall, while true wall cells see almost no free
-evidence, so walls still converge to occupied and the cells in front of them to free.
-
-Log-odds are clamped to ``[log_odds_min, log_odds_max]`` so that a cell can still change its
-mind (a door that closes) after a bounded number of contrary readings. The cells under the
-robot's body are set to ``log_odds_min``: the robot stands there. A cell is *free* below
-``free_threshold``, *occupied* above ``occupied_threshold``, *unknown* in between.
-
-The update is one numba kernel that visits the bounding box of each cone and tests each cell
-centre for angle and distance; cells outside the map are skipped.
+Sensor interpretation, integration over time and the global grid of the paper: every scan
+adds the log-odds of the inverse sonar model (:mod:`toponav.inverse_sonar`) to each cell of
+each cone, which is Bayes' rule under the assumption that readings are independent given the
+map (Thrun, Burgard & Fox, *Probabilistic Robotics*, Table 9.1). The prior is 0 (p = 0.5). A
+cell is *free* below ``free_threshold``, *occupied* above ``occupied_threshold``, *unknown* in
+between; the free and occupied counts are kept up to date by the kernel, so
+:meth:`OccupancyGrid.known_count` costs nothing.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from toponav.errors import InvalidParameterError, OutOfMapError, require
+from toponav.errors import InvalidParameterError, OutOfMapError
 from toponav.frame import GridFrame
+from toponav.inverse_sonar import (
+    STATUS_BAD_RANGE,
+    STATUS_POSE_OUTSIDE,
+    InverseSonarModel,
+    pack_parameters,
+    scan_kernel,
+    scratch_size,
+)
 from toponav.robot import RobotSpec, load_robot
 from toponav.types import Pose
 
-# Kernel status codes: the kernel cannot raise, so it reports and the caller raises.
-_OK = 0
-_BAD_RANGE = 1
-_POSE_OUTSIDE = 2
-
-
-@dataclass(frozen=True)
-class InverseSonarModel:
-    """Parameters of the inverse sonar model and of the cell classification.
-
-    Parameters
-    ----------
-    log_odds_free : float
-        Added to cells of a cone nearer than the echo (``< 0``).
-    log_odds_occupied : float
-        Added to cells of the band at the echo (``> 0``).
-    log_odds_free_max_range : float
-        Added to the cells of a cone whose reading is at max range (``<= 0``).
-    band_m : float
-        Radial width of the occupied band behind the echo distance. The kernel widens it to at
-        least ``sqrt(2)`` cells so that the cell holding the echo point is always hit.
-    log_odds_min, log_odds_max : float
-        Clamp limits; ``log_odds_min < free_threshold`` and ``log_odds_max > occupied_threshold``.
-    free_threshold, occupied_threshold : float
-        A cell is free when its log-odds is ``< free_threshold`` (``< 0``) and occupied when
-        ``> occupied_threshold`` (``> 0``); unknown otherwise. The defaults are
-        p < 0.4 and p > 0.6.
-    max_range_stops_at_occupied : bool
-        A max-range reading clears its cone only up to the nearest cell the grid already
-        holds occupied. Sonar returns no echo from a wall hit at a steep incidence (specular
-        reflection), so without this rule every oblique look would erase known walls and the
-        space behind them.
-    occupied_sigma_fraction : float
-        The occupied evidence of a band cell is weighted by a Gaussian in its angle off the
-        cone axis, with this standard deviation as a fraction of the half-aperture (``> 0``;
-        large values give a flat band). The edges of an oblique cone's arc mostly lie in
-        front of the wall, not on it.
-    log_odds_floor_max_range : float
-        Max-range readings lower a cell no further than this (``log_odds_min`` to
-        ``free_threshold``): no echo is ambiguous, so a wall first glimpsed at a steep angle
-        and cleared recovers after a few head-on echoes instead of a dozen.
-    """
-
-    log_odds_free: float = -0.85
-    log_odds_occupied: float = 0.42
-    log_odds_free_max_range: float = -0.4
-    band_m: float = 0.01
-    log_odds_min: float = -4.0
-    log_odds_max: float = 4.0
-    free_threshold: float = -0.4054651081081644  # logit(0.4)
-    occupied_threshold: float = 0.4054651081081644  # logit(0.6)
-    max_range_stops_at_occupied: bool = True
-    occupied_sigma_fraction: float = 0.35
-    log_odds_floor_max_range: float = -1.5
-
-    def __post_init__(self) -> None:
-        for name in (
-            "log_odds_free",
-            "log_odds_occupied",
-            "log_odds_free_max_range",
-            "band_m",
-            "log_odds_min",
-            "log_odds_max",
-            "free_threshold",
-            "occupied_threshold",
-            "occupied_sigma_fraction",
-            "log_odds_floor_max_range",
-        ):
-            value = getattr(self, name)
-            require(
-                isinstance(value, int | float) and math.isfinite(value),
-                f"InverseSonarModel.{name} must be a finite number, got {value!r}",
-            )
-        require(self.log_odds_free < 0, f"log_odds_free must be < 0, got {self.log_odds_free}")
-        require(
-            self.log_odds_occupied > 0,
-            f"log_odds_occupied must be > 0, got {self.log_odds_occupied}",
-        )
-        require(
-            self.log_odds_free_max_range <= 0,
-            f"log_odds_free_max_range must be <= 0, got {self.log_odds_free_max_range}",
-        )
-        require(self.band_m > 0, f"band_m must be > 0, got {self.band_m}")
-        require(
-            self.log_odds_min <= self.log_odds_floor_max_range < self.free_threshold,
-            "log_odds_floor_max_range must lie in [log_odds_min, free_threshold), got "
-            f"{self.log_odds_floor_max_range}",
-        )
-        require(
-            self.occupied_sigma_fraction > 0,
-            f"occupied_sigma_fraction must be > 0, got {self.occupied_sigma_fraction}",
-        )
-        require(
-            self.log_odds_min
-            < self.free_threshold
-            < 0
-            < self.occupied_threshold
-            < self.log_odds_max,
-            "need log_odds_min < free_threshold < 0 < occupied_threshold < log_odds_max, got "
-            f"{self.log_odds_min}, {self.free_threshold}, {self.occupied_threshold}, "
-            f"{self.log_odds_max}",
-        )
-
-
-@njit(cache=True, inline="always")
-def _clip_half_plane(pu_lo, pu_hi, nu, inv_nu, nv, pv, m):  # noqa: PLR0917
-    """Clip the interval [pu_lo, pu_hi] of a row at offset pv to nu * pu + nv * pv >= -m."""
-    if nu > 1e-12:
-        return max(pu_lo, (-m - nv * pv) * inv_nu), pu_hi
-    if nu < -1e-12:
-        return pu_lo, min(pu_hi, (-m - nv * pv) * inv_nu)
-    if nv * pv < -m:
-        return 1.0, 0.0  # the whole row lies outside
-    return pu_lo, pu_hi
-
-
-@njit(cache=True, error_model="numpy")
-def _update_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
-    """Integrate one scan; ``p`` packs the frame, robot and model numbers (see ``_pack``).
-
-    ``scratch`` (2, n) holds a max-range cone's gathered cells: flat index and squared distance
-    (allocated once per grid, see ``_scratch_size``).
-    """
-    rows, cols = lo.shape
-    res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
-    l_free, l_occ, l_maxr, band_m = p[6], p[7], p[8], p[9]
-    lo_min, lo_max, free_thr, occ_thr = p[10], p[11], p[12], p[13]
-    stop_known = p[14] != 0.0
-    sigma_fraction = p[15]
-    floor_maxr = p[16]
-    n = mounts.shape[0]
-    for k in range(n):
-        d = ranges_m[k]
-        if not (d >= 0.0) or math.isinf(d):  # also catches NaN
-            return _BAD_RANGE
-    # image coordinates (cells): u along columns, v along rows (row 0 at the top)
-    uc = (x_m - ox) / res
-    vc = rows - (y_m - oy) / res
-    if not (0.0 <= uc < cols and 0.0 <= vc < rows):
-        return _POSE_OUTSIDE
-    body_c = body_r / res
-    range_c = range_m / res
-    band_c = max(band_m / res, math.sqrt(2.0))
-    n_free = 0
-    n_occ = 0
-    # A cone narrower than one cell at full range would slip between cell centres.
-    half_ap = max(half_ap, math.atan(0.5 / max(range_c, 1.0)))
-    cos_h = math.cos(half_ap)
-    sin_h = math.sin(half_ap)
-    inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
-    m = 0.5
-    flat = lo.reshape(rows * cols)
-    buf_idx = scratch[0]
-    buf_d2 = scratch[1]
-    cos_t = math.cos(theta_rad)
-    sin_t = math.sin(theta_rad)
-    for k in range(n):
-        # sonar axis in image coordinates: world heading (cos, sin) -> (du, dv) = (cos, -sin)
-        du = cos_t * mounts[k, 0] - sin_t * mounts[k, 1]
-        dv = -(sin_t * mounts[k, 0] + cos_t * mounts[k, 1])
-        su = uc + body_c * du
-        sv = vc + body_c * dv
-        d = ranges_m[k]
-        if d >= range_m:
-            free_end = range_c
-            reach = range_c
-            l_clear = l_maxr
-            floor = floor_maxr
-            echo = False
-        else:
-            free_end = d / res
-            reach = free_end + band_c
-            l_clear = l_free
-            floor = lo_min
-            echo = True
-        # In axis coordinates p = t a + s b (b = a turned by 90 degrees) the cone is
-        # |s| <= t tan(h), t > 0, |p| < reach. A cell counts when its inscribed disc (radius
-        # m = 1/2 cell) meets the cone, so the edges move out by m: |s| cos h - t sin h <= m,
-        # and t >= -m. Adjacent sensors sit apart on the rim, which would otherwise leave a
-        # strip less than a cell wide between neighbouring cones that no cone ever covers.
-        bu = -dv
-        bv = du
-        n1u = sin_h * du - cos_h * bu  # unit inward normals of the two edges
-        n1v = sin_h * dv - cos_h * bv
-        n2u = sin_h * du + cos_h * bu
-        n2v = sin_h * dv + cos_h * bv
-        # Walk the cone in lines across its axis's main direction (rows for a cone that
-        # points sideways, columns for one that points up or down): fewer, longer lines.
-        # "o" is the line (outer) coordinate, "i" the one along a line; flat = o * so_ + i * si_.
-        if abs(du) >= abs(dv):
-            s_i, s_o, d_i, d_o, b_i, b_o = su, sv, du, dv, bu, bv
-            a_i, a_o, c_i, c_o = n1u, n1v, n2u, n2v
-            n_o, n_i, st_o, st_i = rows, cols, cols, 1
-        else:
-            s_i, s_o, d_i, d_o, b_i, b_o = sv, su, dv, du, bv, bu
-            a_i, a_o, c_i, c_o = n1v, n1u, n2v, n2u
-            n_o, n_i, st_o, st_i = cols, rows, 1, cols
-        # Lines: the four corners of that trapezoid, cut at t = reach.
-        s_near = m * (1.0 - sin_h) / cos_h
-        s_far = (reach * sin_h + m) / cos_h
-        omin = min(s_o - m * d_o - s_near * abs(b_o), s_o + reach * d_o - s_far * abs(b_o))
-        omax = max(s_o - m * d_o + s_near * abs(b_o), s_o + reach * d_o + s_far * abs(b_o))
-        o0 = max(math.floor(max(omin, s_o - reach) - 0.5), 0)
-        o1 = min(math.ceil(min(omax, s_o + reach) - 0.5), n_o - 1)
-        reach2 = reach * reach
-        free2 = free_end * free_end
-        inv_a = 1.0 / a_i if abs(a_i) > 1e-12 else 0.0
-        inv_c = 1.0 / c_i if abs(c_i) > 1e-12 else 0.0
-        inv_d = 1.0 / d_i if abs(d_i) > 1e-12 else 0.0
-        # A max-range reading under stop_known first gathers its cells (flat index and
-        # squared distance) and the distance of the nearest one already held occupied, then
-        # clears the gathered cells nearer than that; every other cone updates in one pass.
-        gather = stop_known and not echo and counts[1] + n_occ > 0
-        n_buf = 0
-        for o in range(o0, o1 + 1):
-            po = o + 0.5 - s_o
-            po2 = po * po
-            rest2 = reach2 - po2
-            if rest2 <= 0.0:
-                continue
-            # The line meets the cone in one interval of pi (cell-centre offset from the
-            # apex along the line): the disc, then each half-plane n_i * pi + n_o * po >= -m.
-            half = math.sqrt(rest2)
-            lo_i, hi_i = _clip_half_plane(-half, half, a_i, inv_a, a_o, po, m)
-            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, c_i, inv_c, c_o, po, m)
-            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, d_i, inv_d, d_o, po, m)
-            if lo_i > hi_i:
-                continue
-            i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
-            i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
-            base = o * st_o
-            if gather:
-                for i in range(i0, i1 + 1):
-                    pi = i + 0.5 - s_i
-                    dist2 = pi * pi + po2
-                    idx = base + i * st_i
-                    if flat[idx] > occ_thr:
-                        free2 = min(free2, dist2)
-                    buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
-                    buf_d2[n_buf] = dist2
-                    n_buf += 1
-                continue
-            side_o = po * b_o
-            for i in range(i0, i1 + 1):
-                pi = i + 0.5 - s_i
-                dist2 = pi * pi + po2
-                idx = base + i * st_i
-                old = flat[idx]
-                if dist2 < free2:
-                    # Bayes rule in log-odds, clamped; never lowers a cell below its floor
-                    new = old if old <= floor else max(old + l_clear, floor)
-                elif echo:
-                    # s / dist = sin(angle off the axis); Gaussian weight in that angle
-                    side = pi * b_i + side_o
-                    w = math.exp(-0.5 * side * side * inv_sig2 / dist2)
-                    new = min(old + l_occ * w, lo_max)
-                else:
-                    continue
-                flat[idx] = new
-                n_free += int(new < free_thr) - int(old < free_thr)
-                n_occ += int(new > occ_thr) - int(old > occ_thr)
-        for j in range(n_buf):
-            # the same squared distance as in the gather, so a stopping cell is never cleared
-            if buf_d2[j] < free2:
-                idx = int(buf_idx[j])
-                old = flat[idx]
-                new = old if old <= floor else max(old + l_clear, floor)
-                flat[idx] = new
-                n_free += int(new < free_thr) - int(old < free_thr)
-                n_occ += int(new > occ_thr) - int(old > occ_thr)
-    # The body stands here: every cell whose centre lies under it is free for certain.
-    body2 = body_c * body_c
-    r0 = max(math.floor(vc - body_c), 0)
-    r1 = min(math.floor(vc + body_c), rows - 1)
-    c0 = max(math.floor(uc - body_c), 0)
-    c1 = min(math.floor(uc + body_c), cols - 1)
-    for r in range(r0, r1 + 1):
-        pv = r + 0.5 - vc
-        for c in range(c0, c1 + 1):
-            pu = c + 0.5 - uc
-            if pu * pu + pv * pv < body2:
-                old = lo[r, c]
-                lo[r, c] = lo_min
-                n_free += 1 - int(old < free_thr)
-                n_occ -= int(old > occ_thr)
-    # The class counts are kept in locals during the loops (a store to `counts` there could
-    # alias `lo` for the compiler and forbid keeping values in registers).
-    counts[0] += n_free
-    counts[1] += n_occ
-    return _OK
-
-
-def _scratch_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
-    """Cells in the bounding square of the largest cone: room for one gathered cone."""
-    res = frame.resolution_m
-    reach_cells = robot.sonar.range_m / res + max(model.band_m / res, math.sqrt(2.0)) + 0.5
-    side = 2 * (math.ceil(reach_cells) + 2) + 1
-    return side * side
-
-
-def _pack(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> NDArray[np.float64]:
-    return np.array(
-        [
-            frame.resolution_m,
-            frame.origin_xy_m[0],
-            frame.origin_xy_m[1],
-            robot.body_radius_m,
-            robot.sonar.range_m,
-            robot.sonar.aperture_rad / 2.0,
-            model.log_odds_free,
-            model.log_odds_occupied,
-            model.log_odds_free_max_range,
-            model.band_m,
-            model.log_odds_min,
-            model.log_odds_max,
-            model.free_threshold,
-            model.occupied_threshold,
-            1.0 if model.max_range_stops_at_occupied else 0.0,
-            model.occupied_sigma_fraction,
-            model.log_odds_floor_max_range,
-        ],
-        dtype=np.float64,
-    )
+__all__ = ["InverseSonarModel", "OccupancyGrid"]
 
 
 class OccupancyGrid:
@@ -417,8 +76,8 @@ class OccupancyGrid:
         self._model = model
         self._lo = np.zeros(frame.shape, dtype=np.float64)
         self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
-        self._params = _pack(frame, robot, model)
-        self._scratch = np.empty((2, _scratch_size(frame, robot, model)))
+        self._params = pack_parameters(frame, robot, model)
+        self._scratch = np.empty((2, scratch_size(frame, robot, model)))
         angles = robot.sonar.angles_rad()
         # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
         self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
@@ -535,7 +194,7 @@ class OccupancyGrid:
             raise InvalidParameterError(
                 f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
             )
-        status = _update_kernel(
+        status = scan_kernel(
             self._lo,
             self._counts,
             self._params,
@@ -546,11 +205,11 @@ class OccupancyGrid:
             float(pose.y_m),
             float(pose.theta_rad),
         )
-        if status == _BAD_RANGE:
+        if status == STATUS_BAD_RANGE:
             raise InvalidParameterError(
                 f"ranges_m must be finite and >= 0, got {np.array2string(ranges, precision=4)}"
             )
-        if status == _POSE_OUTSIDE:
+        if status == STATUS_POSE_OUTSIDE:
             self._frame.require_point(pose.x_m, pose.y_m, name="pose")
             raise OutOfMapError(f"pose ({pose.x_m}, {pose.y_m}) is outside the map")
         self.scans += 1
