@@ -113,15 +113,65 @@ def value_iteration_case(kind: str, grid: OccupancyGrid, repeats: int) -> dict[s
     }
 
 
+def topological_case(_kind: str, grid: OccupancyGrid, repeats: int) -> dict[str, Any]:
+    """One topological decision (C-space, graph build, goal nodes, A*) from the arena centre.
+
+    The robot stands at the configuration-space cell nearest the free cells' centroid.
+    """
+    from toponav.explore.topological import TopologicalExplorer  # noqa: PLC0415
+    from toponav.types import Pose  # noqa: PLC0415
+    from toponav.world.reachability import configuration_free  # noqa: PLC0415
+
+    config = configuration_free(~grid.free_mask(), ROBOT.body_radius_m / grid.frame.resolution_m)
+    rows, cols = np.nonzero(config)
+    i = int(np.argmin((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
+    x, y = (float(a) for a in grid.frame.cell_to_world(rows[i], cols[i]))
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    pose = Pose(x, y, 0.0)
+    ms = median_time_s(lambda: explorer.plan_once(grid, pose), repeats) * 1e3
+    ent = explorer.stats.entities
+    return {"cells": ent["grid_cells"], "nodes": ent["graph_nodes"], "edges": ent["graph_edges"],
+            "topo_ms": ms}  # fmt: skip
+
+
 BENCHES: dict[str, Callable[[str, OccupancyGrid, int], dict[str, Any]]] = {
     "value-iteration": value_iteration_case,
+    "topological": topological_case,
 }
+
+
+def whole_run_rtf(arena: str) -> tuple[float, float]:
+    """Simulated / wall seconds of one topological exploration (seed 0), on one core.
+
+    First through ``run_episode`` (the harness also judges coverage against the ground truth
+    every 0.5 s), then the bare loop of simulator step, grid update and explorer decision.
+    """
+    from toponav.explore.topological import TopologicalExplorer  # noqa: PLC0415
+    from toponav.simulator import Simulator  # noqa: PLC0415
+    from toponav.world.reachability import sample_start_pose  # noqa: PLC0415
+
+    result = run_episode(EpisodeConfig(world=arena, planner="topological", seed=0))
+    world = load_world(arena)
+    start = sample_start_pose(world, ROBOT.body_radius_m, 0)
+    sim = Simulator(world, ROBOT, seed=0)
+    grid = OccupancyGrid(world.frame, ROBOT)
+    explorer = TopologicalExplorer()
+    t0 = time.perf_counter()
+    obs = sim.reset(seed=0, start=start)
+    grid.update(obs.pose, obs.ranges_m)
+    explorer.reset(ROBOT)
+    while not explorer.status.done and obs.t_s < 3600.0:
+        obs = sim.step(explorer.decide(grid, obs))
+        grid.update(obs.pose, obs.ranges_m)
+    return result.real_time_factor, obs.t_s / (time.perf_counter() - t0)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--arenas", default=",".join(arena_names()))
+    parser.add_argument("--no-runs", action="store_true", help="skip the whole-run timings")
     args = parser.parse_args()
     rows = []
     for arena in args.arenas.split(","):
@@ -129,13 +179,16 @@ def main() -> None:
             for name, bench in BENCHES.items():
                 rows.append({"arena": arena, "grid": kind, "planner": name,
                              **bench(kind, grid, args.repeats)})  # fmt: skip
-    keys = [k for k in rows[0] if k not in {"arena", "grid", "planner"}]
-    print(f"{'arena':12s} {'grid':8s} {'planner':16s} " + " ".join(f"{k:>11s}" for k in keys))
-    for row in rows:
-        cells = " ".join(
-            f"{row[k]:11.2f}" if isinstance(row[k], float) else f"{row[k]!s:>11s}" for k in keys
-        )
-        print(f"{row['arena']:12s} {row['grid']:8s} {row['planner']:16s} {cells}")
+    for planner in BENCHES:
+        mine = [r for r in rows if r["planner"] == planner]
+        keys = [k for k in mine[0] if k not in {"arena", "grid", "planner"}]
+        print(f"{'arena':12s} {'grid':8s} {'planner':16s} " + " ".join(f"{k:>11s}" for k in keys))
+        for row in mine:
+            cells = " ".join(
+                f"{row[k]:11.2f}" if isinstance(row[k], float) else f"{row[k]!s:>11s}"
+                for k in keys
+            )
+            print(f"{row['arena']:12s} {row['grid']:8s} {row['planner']:16s} {cells}")
     vi = [r for r in rows if r["planner"] == "value-iteration"]
     worst = max(r["vi_ms"] for r in vi)
     print(
@@ -144,6 +197,25 @@ def main() -> None:
         f"median ratio to Dijkstra {statistics.median(r['ratio'] for r in vi):.2f}; "
         f"fields equal: {all(r['equal'] for r in vi)}"
     )
+    topo = [r for r in rows if r["planner"] == "topological"]
+    worst = max(r["topo_ms"] for r in topo)
+    by_case = {(r["arena"], r["grid"]): r for r in vi}
+    ratios = [by_case[(r["arena"], r["grid"])]["vi_ms"] / r["topo_ms"] for r in topo]
+    print(
+        f"topological: median {statistics.median(r['topo_ms'] for r in topo):.2f} ms, worst "
+        f"{worst:.2f} ms per decision (graph build + A*; target <= 10 ms: "
+        f"{'met' if worst <= 10 else 'MISSED'}); value-iteration / topological time: median "
+        f"{statistics.median(ratios):.2f}; cells / nodes: median "
+        f"{statistics.median(r['cells'] / max(r['nodes'], 1) for r in topo):.0f}"
+    )
+    if not args.no_runs:
+        for arena in args.arenas.split(","):
+            harness, bare = whole_run_rtf(arena)
+            print(
+                f"topological whole run, {arena}: {harness:.0f}x real time through run_episode, "
+                f"{bare:.0f}x for simulator + grid + explorer alone (target >= 1000x: "
+                f"{'met' if bare >= 1000 else 'MISSED'})"
+            )
 
 
 if __name__ == "__main__":

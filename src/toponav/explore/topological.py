@@ -30,311 +30,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from toponav.errors import InvalidParameterError
 from toponav.explore import graph_nav as gn
+from toponav.explore import topo_kernels as tk
 from toponav.explore.base import ExplorerStats, ExplorerStatus
 from toponav.explore.behaviours import sonar_geometry
-from toponav.explore.motion import FollowParams, NormalMoveParams, follow_step, normal_move
+from toponav.explore.motion import follow_step, normal_move
+from toponav.explore.topo_params import TopologicalParams
 from toponav.mapping import OccupancyGrid
-from toponav.raycast import segment_is_clear
 from toponav.robot import RobotSpec
-from toponav.types import Command, Observation
+from toponav.types import Command, Observation, Pose
 from toponav.world.reachability import configuration_free
-
-
-@njit(cache=True)
-def _mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
-    """Mark the cell of every sonar echo in ``echo``; clear the cells under the body.
-
-    The occupancy grid can clear a wall that sonars graze (a ray beyond the incidence limit
-    returns max range and "clears" through the wall, design.md section 5). An echo, on the
-    other hand, is only returned by a surface facing the sonar, so the cell one cell behind
-    the echo distance along the sonar axis is kept as an obstacle for planning, until the
-    robot's own body covers it (then it cannot be one). Only echoes nearer than ``range_m``
-    are marked: a cone is 15 degrees wide, so a far echo from a corner beside the axis would
-    land a cell or two off the surface, into a doorway.
-    """
-    rows, cols = echo.shape
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    for k in range(ranges.shape[0]):
-        d = ranges[k]
-        if d >= range_m:  # no echo, or farther than the marking range
-            continue
-        mx = cos_a[k] * ct - sin_a[k] * st
-        my = cos_a[k] * st + sin_a[k] * ct
-        # One cell past the echo distance: the nearest ray of a cone meets an oblique wall
-        # before the axis does, so the axis point at the echo distance lies up to ~1 cell in
-        # front of the surface (at 15 cm and the 30-degree incidence limit of a cone edge).
-        t = body_cells + d / res_m + 1.0
-        c = math.floor(u + t * mx)
-        r = math.floor(v - t * my)
-        if 0 <= r < rows and 0 <= c < cols:
-            echo[r, c] = True
-    b2 = body_cells * body_cells
-    for r in range(
-        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
-    ):
-        for c in range(
-            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
-        ):
-            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
-                echo[r, c] = False
-
-
-@njit(cache=True)
-def _expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, dt, limit):  # noqa: PLR0917  # pragma: no cover
-    """Exposure bookkeeping of :meth:`TopologicalExplorer._expose` on a window.
-
-    Returns the number of cells newly given up.
-    """
-    rows, cols = lo.shape
-    r0 = math.floor(v)
-    c0 = math.floor(u)
-    k = 0
-    for i in range(dr.shape[0]):
-        k = max(k, abs(dr[i]), abs(dc[i]))
-    k += 2
-    top = max(r0 - k, 0)
-    left = max(c0 - k, 0)
-    h = min(r0 + k + 1, rows) - top
-    w = min(c0 + k + 1, cols) - left
-    # Sight blockers: anything not known free, and echo cells grown by one (no gaps).
-    blocked = np.zeros((h, w), dtype=np.bool_)
-    for i in range(h):
-        for j in range(w):
-            if lo[top + i, left + j] >= free_thr:
-                blocked[i, j] = True
-            if echo[top + i, left + j]:
-                for a in range(max(i - 1, 0), min(i + 2, h)):
-                    for b in range(max(j - 1, 0), min(j + 2, w)):
-                        blocked[a, b] = True
-    added = 0
-    for i in range(dr.shape[0]):
-        r = r0 + dr[i]
-        c = c0 + dc[i]
-        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c]:
-            continue
-        val = lo[r, c]
-        if val < free_thr or val > occ_thr:
-            continue
-        next_to_free = False
-        for a in range(r - 1, r + 2):
-            for b in range(c - 1, c + 2):
-                if lo[a, b] < free_thr and not echo[a, b]:
-                    next_to_free = True
-        if not next_to_free:
-            continue
-        du = c + 0.5 - u
-        dv = r + 0.5 - v
-        length = math.sqrt(du * du + dv * dv)
-        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
-        if not segment_is_clear(
-            blocked, u - left, v - top, u - left + du * shrink, v - top + dv * shrink
-        ):
-            continue
-        exposure[r, c] += dt
-        if exposure[r, c] >= limit:
-            ignored[r, c] = True
-            added += 1
-    return added
-
-
-@njit(cache=True)
-def _frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  # noqa: PLR0917  # pragma: no cover
-    """Frontier cells (unknown, next to known free, not echo, not given up) in a disc."""
-    rows, cols = lo.shape
-    r0 = math.floor(v)
-    c0 = math.floor(u)
-    count = 0
-    for i in range(dr.shape[0]):
-        r = r0 + dr[i]
-        c = c0 + dc[i]
-        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c] or echo[r, c]:
-            continue
-        if lo[r, c] < free_thr or lo[r, c] > occ_thr:
-            continue
-        found = False
-        for a in range(r - 1, r + 2):
-            for b in range(c - 1, c + 2):
-                if lo[a, b] < free_thr and not echo[a, b]:
-                    found = True
-        if found:
-            count += 1
-    return count
-
-
-@njit(cache=True)
-def _segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: PLR0917  # pragma: no cover
-    """Whether an occupied or echo cell comes within ``radius`` of the segment (cells).
-
-    Conservative: the distance to a cell is taken from its centre minus half its diagonal.
-    """
-    rows, cols = lo.shape
-    reach = radius + 1.0
-    top = max(math.floor(min(v0, v1) - reach), 0)
-    bottom = min(math.floor(max(v0, v1) + reach), rows - 1)
-    left = max(math.floor(min(u0, u1) - reach), 0)
-    right = min(math.floor(max(u0, u1) + reach), cols - 1)
-    du = u1 - u0
-    dv = v1 - v0
-    ll = du * du + dv * dv
-    limit = radius + 0.7071
-    for r in range(top, bottom + 1):
-        for c in range(left, right + 1):
-            if not (lo[r, c] > occ_thr or echo[r, c]):
-                continue
-            pu = c + 0.5 - u0
-            pv = r + 0.5 - v0
-            t = 0.0 if ll == 0.0 else max(0.0, min(1.0, (pu * du + pv * dv) / ll))
-            eu = pu - t * du
-            ev = pv - t * dv
-            if eu * eu + ev * ev < limit * limit:
-                return True
-    return False
-
-
-@dataclass(frozen=True)
-class TopologicalParams:
-    """Parameters of :class:`TopologicalExplorer` (units in the names).
-
-    Parameters
-    ----------
-    growth_window_s : float
-        Window over which the growth of the explored area is measured (simulated seconds);
-        also the shortest stretch of normal move between two graph navigations.
-    growth_min_cells : int or None
-        Normal move continues while at least this many cells became known over the window.
-        ``None``: ``growth_min_fraction`` of the most the sonars can reveal in the window (a
-        strip ``2 (sonar range + body radius)`` wide at top speed), in cells of the grid.
-    growth_min_fraction : float
-        See ``growth_min_cells``.
-    growth_sample_s : float
-        How often the explored area is sampled (seconds).
-    clearance_margin_m : float
-        Added to the body radius when shrinking known free space into configuration space.
-    goal_radius_m : float or None
-        Radius of the disc around a node in which frontier cells make it a goal; ``None``:
-        ``goal_radius_fraction`` of (sonar range + body radius).
-    goal_radius_fraction : float
-        See ``goal_radius_m``.
-    min_goal_cells : int
-        Fewest frontier cells in that disc for a goal node (and in a frontier piece for a
-        fallback goal).
-    fallback_radius_fraction : float
-        A fallback goal is a configuration-space cell within this fraction of (sonar range
-        + body radius) of, and in sight of, a frontier piece no goal node covers; smaller than
-        ``give_up_radius_fraction`` so that a robot standing there exposes the piece.
-    echo_mark_range_m : float
-        Echoes nearer than this (from the body edge) are kept as planning obstacles even where
-        the grid later clears the cell (specular clearing of grazed walls).
-    min_frontier_piece_cells : int
-        Frontier pieces (8-connected) smaller than this are ignored: unresolved specks on
-        wall surfaces, not unexplored space.
-    unknown_bonus_m : float
-        Tie-break: a goal with fewer unexplored cells counts up to this much longer.
-    join_candidates : int
-        How many nearest nodes are tried when joining the robot (or a fallback goal) to the
-        graph by a straight clear line.
-    give_up_exposure_s : float
-        A frontier cell still unknown after this much time (simulated seconds, summed over
-        visits) close to the robot is given up.
-    max_goal_visits : int
-        Frontier cells still near a goal after the robot reached it (or was blocked on the
-        way to it) this many times are given up.
-    give_up_radius_fraction : float
-        "Close": within this fraction of (sonar range + body radius) of the robot centre.
-    recheck_period_s : float
-        How often the rest of the current segment is checked against the current grid.
-    replan_burst : int
-        This many blocked replans within ``growth_window_s`` fall back to normal move.
-    stuck_timeout_s : float
-        ``stuck`` when for this long (simulated seconds) the explored area has not grown and
-        no frontier cell was given up.
-    follow : FollowParams
-        Node-to-node following (arrival tolerance, turning, blocking distance).
-    normal : NormalMoveParams
-        Normal move (avoidance distances and gains).
-    graph_options : tuple of (str, value)
-        Extra keyword arguments for :func:`toponav.topology.build_graph`.
-    """
-
-    growth_window_s: float = 4.0
-    growth_min_cells: int | None = None
-    growth_min_fraction: float = 0.25
-    growth_sample_s: float = 0.25
-    clearance_margin_m: float = 0.003
-    goal_radius_m: float | None = None
-    goal_radius_fraction: float = 0.85
-    min_goal_cells: int = 5
-    min_frontier_piece_cells: int = 5
-    echo_mark_range_m: float = 0.06
-    fallback_radius_fraction: float = 0.7
-    unknown_bonus_m: float = 0.05
-    join_candidates: int = 6
-    give_up_exposure_s: float = 1.0
-    give_up_radius_fraction: float = 0.85
-    max_goal_visits: int = 3
-    recheck_period_s: float = 0.25
-    replan_burst: int = 4
-    stuck_timeout_s: float = 180.0
-    follow: FollowParams = field(default_factory=FollowParams)
-    normal: NormalMoveParams = field(default_factory=NormalMoveParams)
-    graph_options: tuple[tuple[str, Any], ...] = ()
-
-    def __post_init__(self) -> None:
-        for name in (
-            "growth_window_s",
-            "growth_sample_s",
-            "recheck_period_s",
-            "stuck_timeout_s",
-            "give_up_exposure_s",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise InvalidParameterError(f"{name} must be > 0 seconds, got {value!r}")
-        for name in (
-            "growth_min_fraction",
-            "goal_radius_fraction",
-            "give_up_radius_fraction",
-            "fallback_radius_fraction",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and 0 < value <= 1):
-                raise InvalidParameterError(f"{name} must be in (0, 1], got {value!r}")
-        for name in ("clearance_margin_m", "unknown_bonus_m", "echo_mark_range_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise InvalidParameterError(f"{name} must be >= 0 metres, got {value!r}")
-        for name in (
-            "min_goal_cells",
-            "min_frontier_piece_cells",
-            "join_candidates",
-            "replan_burst",
-            "max_goal_visits",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise InvalidParameterError(f"{name} must be an int >= 1, got {value!r}")
-        if self.growth_min_cells is not None and not (
-            isinstance(self.growth_min_cells, int) and self.growth_min_cells >= 0
-        ):
-            raise InvalidParameterError(
-                f"growth_min_cells must be None or an int >= 0, got {self.growth_min_cells!r}"
-            )
-        if self.goal_radius_m is not None and not self.goal_radius_m > 0:
-            raise InvalidParameterError(f"goal_radius_m must be > 0, got {self.goal_radius_m!r}")
-        if isinstance(self.follow, dict):
-            object.__setattr__(self, "follow", FollowParams(**self.follow))
-        if isinstance(self.normal, dict):
-            object.__setattr__(self, "normal", NormalMoveParams(**self.normal))
-        object.__setattr__(self, "graph_options", tuple(dict(self.graph_options).items()))
 
 
 @dataclass
@@ -412,7 +123,7 @@ class TopologicalExplorer:
         ox, oy = self._frame.origin_xy_m
         res = self._frame.resolution_m
         geom = self._geometry
-        _mark_echoes(
+        tk.mark_echoes(
             self._echo,
             obs.ranges_m,
             geom.cos_a,
@@ -478,6 +189,20 @@ class TopologicalExplorer:
             "next_waypoint": 0 if plan is None else plan.index,
             "given_up": None if self._frame is None else self._ignored.copy(),
         }
+
+    def plan_once(self, grid: OccupancyGrid, pose: Pose) -> gn.PlannedPath | None:
+        """One topological decision on ``grid`` from ``pose``: graph build, goals, A*.
+
+        For benchmarks and pictures; the plan is not followed (the mode does not change),
+        but the graph and the counters are those of a normal rebuild.
+        """
+        if self._robot is None:
+            self.reset(grid.robot)
+        if self._frame is None:
+            self._setup(grid)
+        obs = Observation(0.0, pose, np.full(self._robot.sonar.count, self._robot.sonar.range_m))
+        path, _frontier, _unknown = self._plan_on(grid, obs, cautious=True)
+        return path
 
     # -- alternation ---------------------------------------------------------------------------
     def _setup(self, grid: OccupancyGrid) -> None:
@@ -632,7 +357,7 @@ class TopologicalExplorer:
     def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
         u, v = (float(a) for a in grid.frame.world_to_image(*xy_m))
         return int(
-            _frontier_count_kernel(
+            tk.frontier_count_kernel(
                 grid.log_odds,
                 self._echo,
                 self._ignored,
@@ -660,7 +385,7 @@ class TopologicalExplorer:
         u1, v1 = (float(a) for a in frame.world_to_image(x1, y1))
         length = math.hypot(u1 - u0, v1 - v0)
         skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
-        return not _segment_blocked_kernel(
+        return not tk.segment_blocked_kernel(
             grid.log_odds,
             self._echo,
             grid.model.occupied_threshold,
@@ -700,7 +425,7 @@ class TopologicalExplorer:
         """
         frame = grid.frame
         u, v = (float(a) for a in frame.world_to_image(x_m, y_m))
-        self._n_given_up += _expose_kernel(
+        self._n_given_up += tk.expose_kernel(
             grid.log_odds,
             self._echo,
             self._exposure_s,
@@ -773,7 +498,7 @@ class TopologicalExplorer:
         unknown = ~(free | occupied)
         radius = self._config_radius_cells if cautious else self._body_radius_cells
         if cautious:
-            # Plan on the grid's free cells minus every cell that echoed (see _mark_echoes).
+            # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
             free = free & ~self._echo
             occupied = occupied | self._echo
         config = configuration_free(~free, radius)

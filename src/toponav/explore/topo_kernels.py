@@ -1,0 +1,177 @@
+"""Per-step grid kernels of the topological explorer (numba, plain arrays).
+
+Each runs on the cells around the robot or a segment only, so that ``decide`` stays cheap on
+the 32 ms steps where the explorer only follows its plan:
+
+- :func:`mark_echoes`: the sticky layer of near sonar echoes (against specular clearing),
+- :func:`expose_kernel`: exposure time of frontier cells in sight, giving up stale ones,
+- :func:`frontier_count_kernel`: frontier cells in a disc (is a goal still worth it?),
+- :func:`segment_blocked_kernel`: does a known obstacle come within a body radius of the
+  segment ahead (has the map changed under the plan?).
+
+Image coordinates of :mod:`toponav.frame` throughout (``u`` column-like, ``v`` row-like,
+cells); ``lo`` is the grid's log-odds array, ``echo`` the echo layer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from toponav.raycast import segment_is_clear
+
+__all__ = ["expose_kernel", "frontier_count_kernel", "mark_echoes", "segment_blocked_kernel"]
+
+
+@njit(cache=True)
+def mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
+    """Mark the cell of every sonar echo in ``echo``; clear the cells under the body.
+
+    The occupancy grid can clear a wall that sonars graze (a ray beyond the incidence limit
+    returns max range and "clears" through the wall, design.md section 5). An echo, on the
+    other hand, is only returned by a surface facing the sonar, so the cell one cell behind
+    the echo distance along the sonar axis is kept as an obstacle for planning, until the
+    robot's own body covers it (then it cannot be one). Only echoes nearer than ``range_m``
+    are marked: a cone is 15 degrees wide, so a far echo from a corner beside the axis would
+    land a cell or two off the surface, into a doorway.
+    """
+    rows, cols = echo.shape
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    for k in range(ranges.shape[0]):
+        d = ranges[k]
+        if d >= range_m:  # no echo, or farther than the marking range
+            continue
+        mx = cos_a[k] * ct - sin_a[k] * st
+        my = cos_a[k] * st + sin_a[k] * ct
+        # One cell past the echo distance: the nearest ray of a cone meets an oblique wall
+        # before the axis does, so the axis point at the echo distance lies up to ~1 cell in
+        # front of the surface (at 15 cm and the 30-degree incidence limit of a cone edge).
+        t = body_cells + d / res_m + 1.0
+        c = math.floor(u + t * mx)
+        r = math.floor(v - t * my)
+        if 0 <= r < rows and 0 <= c < cols:
+            echo[r, c] = True
+    b2 = body_cells * body_cells
+    for r in range(
+        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
+    ):
+        for c in range(
+            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
+        ):
+            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
+                echo[r, c] = False
+
+
+@njit(cache=True)
+def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, dt, limit):  # noqa: PLR0917  # pragma: no cover
+    """Exposure bookkeeping of :meth:`TopologicalExplorer._expose` on a window.
+
+    Returns the number of cells newly given up.
+    """
+    rows, cols = lo.shape
+    r0 = math.floor(v)
+    c0 = math.floor(u)
+    k = 0
+    for i in range(dr.shape[0]):
+        k = max(k, abs(dr[i]), abs(dc[i]))
+    k += 2
+    top = max(r0 - k, 0)
+    left = max(c0 - k, 0)
+    h = min(r0 + k + 1, rows) - top
+    w = min(c0 + k + 1, cols) - left
+    # Sight blockers: anything not known free, and echo cells grown by one (no gaps).
+    blocked = np.zeros((h, w), dtype=np.bool_)
+    for i in range(h):
+        for j in range(w):
+            if lo[top + i, left + j] >= free_thr:
+                blocked[i, j] = True
+            if echo[top + i, left + j]:
+                for a in range(max(i - 1, 0), min(i + 2, h)):
+                    for b in range(max(j - 1, 0), min(j + 2, w)):
+                        blocked[a, b] = True
+    added = 0
+    for i in range(dr.shape[0]):
+        r = r0 + dr[i]
+        c = c0 + dc[i]
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c]:
+            continue
+        val = lo[r, c]
+        if val < free_thr or val > occ_thr:
+            continue
+        next_to_free = False
+        for a in range(r - 1, r + 2):
+            for b in range(c - 1, c + 2):
+                if lo[a, b] < free_thr and not echo[a, b]:
+                    next_to_free = True
+        if not next_to_free:
+            continue
+        du = c + 0.5 - u
+        dv = r + 0.5 - v
+        length = math.sqrt(du * du + dv * dv)
+        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
+        if not segment_is_clear(
+            blocked, u - left, v - top, u - left + du * shrink, v - top + dv * shrink
+        ):
+            continue
+        exposure[r, c] += dt
+        if exposure[r, c] >= limit:
+            ignored[r, c] = True
+            added += 1
+    return added
+
+
+@njit(cache=True)
+def frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  # noqa: PLR0917  # pragma: no cover
+    """Frontier cells (unknown, next to known free, not echo, not given up) in a disc."""
+    rows, cols = lo.shape
+    r0 = math.floor(v)
+    c0 = math.floor(u)
+    count = 0
+    for i in range(dr.shape[0]):
+        r = r0 + dr[i]
+        c = c0 + dc[i]
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c] or echo[r, c]:
+            continue
+        if lo[r, c] < free_thr or lo[r, c] > occ_thr:
+            continue
+        found = False
+        for a in range(r - 1, r + 2):
+            for b in range(c - 1, c + 2):
+                if lo[a, b] < free_thr and not echo[a, b]:
+                    found = True
+        if found:
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: PLR0917  # pragma: no cover
+    """Whether an occupied or echo cell comes within ``radius`` of the segment (cells).
+
+    Conservative: the distance to a cell is taken from its centre minus half its diagonal.
+    """
+    rows, cols = lo.shape
+    reach = radius + 1.0
+    top = max(math.floor(min(v0, v1) - reach), 0)
+    bottom = min(math.floor(max(v0, v1) + reach), rows - 1)
+    left = max(math.floor(min(u0, u1) - reach), 0)
+    right = min(math.floor(max(u0, u1) + reach), cols - 1)
+    du = u1 - u0
+    dv = v1 - v0
+    ll = du * du + dv * dv
+    limit = radius + 0.7071
+    for r in range(top, bottom + 1):
+        for c in range(left, right + 1):
+            if not (lo[r, c] > occ_thr or echo[r, c]):
+                continue
+            pu = c + 0.5 - u0
+            pv = r + 0.5 - v0
+            t = 0.0 if ll == 0.0 else max(0.0, min(1.0, (pu * du + pv * dv) / ll))
+            eu = pu - t * du
+            ev = pv - t * dv
+            if eu * eu + ev * ev < limit * limit:
+                return True
+    return False

@@ -1,0 +1,149 @@
+"""Parameters of the topological explorer, with their units and why each is there."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from toponav.errors import InvalidParameterError
+from toponav.explore.motion import FollowParams, NormalMoveParams
+
+__all__ = ["TopologicalParams"]
+
+
+@dataclass(frozen=True)
+class TopologicalParams:
+    """Parameters of :class:`TopologicalExplorer` (units in the names).
+
+    Parameters
+    ----------
+    growth_window_s : float
+        Window over which the growth of the explored area is measured (simulated seconds);
+        also the shortest stretch of normal move between two graph navigations.
+    growth_min_cells : int or None
+        Normal move continues while at least this many cells became known over the window.
+        ``None``: ``growth_min_fraction`` of the most the sonars can reveal in the window (a
+        strip ``2 (sonar range + body radius)`` wide at top speed), in cells of the grid.
+    growth_min_fraction : float
+        See ``growth_min_cells``.
+    growth_sample_s : float
+        How often the explored area is sampled (seconds).
+    clearance_margin_m : float
+        Added to the body radius when shrinking known free space into configuration space.
+    goal_radius_m : float or None
+        Radius of the disc around a node in which frontier cells make it a goal; ``None``:
+        ``goal_radius_fraction`` of (sonar range + body radius).
+    goal_radius_fraction : float
+        See ``goal_radius_m``.
+    min_goal_cells : int
+        Fewest frontier cells in that disc for a goal node (and in a frontier piece for a
+        fallback goal).
+    fallback_radius_fraction : float
+        A fallback goal is a configuration-space cell within this fraction of (sonar range
+        + body radius) of, and in sight of, a frontier piece no goal node covers; smaller than
+        ``give_up_radius_fraction`` so that a robot standing there exposes the piece.
+    echo_mark_range_m : float
+        Echoes nearer than this (from the body edge) are kept as planning obstacles even where
+        the grid later clears the cell (specular clearing of grazed walls).
+    min_frontier_piece_cells : int
+        Frontier pieces (8-connected) smaller than this are ignored: unresolved specks on
+        wall surfaces, not unexplored space.
+    unknown_bonus_m : float
+        Tie-break: a goal with fewer unexplored cells counts up to this much longer.
+    join_candidates : int
+        How many nearest nodes are tried when joining the robot (or a fallback goal) to the
+        graph by a straight clear line.
+    give_up_exposure_s : float
+        A frontier cell still unknown after this much time (simulated seconds, summed over
+        visits) close to the robot is given up.
+    max_goal_visits : int
+        Frontier cells still near a goal after the robot reached it (or was blocked on the
+        way to it) this many times are given up.
+    give_up_radius_fraction : float
+        "Close": within this fraction of (sonar range + body radius) of the robot centre.
+    recheck_period_s : float
+        How often the rest of the current segment is checked against the current grid.
+    replan_burst : int
+        This many blocked replans within ``growth_window_s`` fall back to normal move.
+    stuck_timeout_s : float
+        ``stuck`` when for this long (simulated seconds) the explored area has not grown and
+        no frontier cell was given up.
+    follow : FollowParams
+        Node-to-node following (arrival tolerance, turning, blocking distance).
+    normal : NormalMoveParams
+        Normal move (avoidance distances and gains).
+    graph_options : tuple of (str, value)
+        Extra keyword arguments for :func:`toponav.topology.build_graph`.
+    """
+
+    growth_window_s: float = 4.0
+    growth_min_cells: int | None = None
+    growth_min_fraction: float = 0.25
+    growth_sample_s: float = 0.25
+    clearance_margin_m: float = 0.003
+    goal_radius_m: float | None = None
+    goal_radius_fraction: float = 0.85
+    min_goal_cells: int = 5
+    min_frontier_piece_cells: int = 5
+    echo_mark_range_m: float = 0.06
+    fallback_radius_fraction: float = 0.7
+    unknown_bonus_m: float = 0.05
+    join_candidates: int = 6
+    give_up_exposure_s: float = 1.0
+    give_up_radius_fraction: float = 0.85
+    max_goal_visits: int = 3
+    recheck_period_s: float = 0.25
+    replan_burst: int = 4
+    stuck_timeout_s: float = 180.0
+    follow: FollowParams = field(default_factory=FollowParams)
+    normal: NormalMoveParams = field(default_factory=NormalMoveParams)
+    graph_options: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in (
+            "growth_window_s",
+            "growth_sample_s",
+            "recheck_period_s",
+            "stuck_timeout_s",
+            "give_up_exposure_s",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} must be > 0 seconds, got {value!r}")
+        for name in (
+            "growth_min_fraction",
+            "goal_radius_fraction",
+            "give_up_radius_fraction",
+            "fallback_radius_fraction",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0 < value <= 1):
+                raise InvalidParameterError(f"{name} must be in (0, 1], got {value!r}")
+        for name in ("clearance_margin_m", "unknown_bonus_m", "echo_mark_range_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InvalidParameterError(f"{name} must be >= 0 metres, got {value!r}")
+        for name in (
+            "min_goal_cells",
+            "min_frontier_piece_cells",
+            "join_candidates",
+            "replan_burst",
+            "max_goal_visits",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise InvalidParameterError(f"{name} must be an int >= 1, got {value!r}")
+        if self.growth_min_cells is not None and not (
+            isinstance(self.growth_min_cells, int) and self.growth_min_cells >= 0
+        ):
+            raise InvalidParameterError(
+                f"growth_min_cells must be None or an int >= 0, got {self.growth_min_cells!r}"
+            )
+        if self.goal_radius_m is not None and not self.goal_radius_m > 0:
+            raise InvalidParameterError(f"goal_radius_m must be > 0, got {self.goal_radius_m!r}")
+        if isinstance(self.follow, dict):
+            object.__setattr__(self, "follow", FollowParams(**self.follow))
+        if isinstance(self.normal, dict):
+            object.__setattr__(self, "normal", NormalMoveParams(**self.normal))
+        object.__setattr__(self, "graph_options", tuple(dict(self.graph_options).items()))
