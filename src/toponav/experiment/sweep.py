@@ -12,6 +12,7 @@ A trial that raises becomes an ``error`` row holding its traceback; the sweep go
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
@@ -212,6 +213,11 @@ def sweep(
     )
 
 
+def _ignore_sigint() -> None:
+    """Pool worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run_pool(
     pending: Sequence[tuple[str, Any]],
     workers: int,
@@ -222,19 +228,26 @@ def _run_pool(
     context = multiprocessing.get_context("spawn")
     queue = list(reversed(pending))
     running: dict[Future, str] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        try:
-            while queue or running:
-                while queue and len(running) < 2 * workers:
-                    key, cfg = queue.pop()
-                    running[pool.submit(_safe_call, runner, cfg)] = key
-                finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    record(running.pop(future), future.result())
-        except BaseException:
-            # Ctrl-C or a dead worker: what finished is stored; drop the queue and leave.
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=_ignore_sigint
+    )
+    try:
+        while queue or running:
+            while queue and len(running) < 2 * workers:
+                key, cfg = queue.pop()
+                running[pool.submit(_safe_call, runner, cfg)] = key
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                record(running.pop(future), future.result())
+    except BaseException:
+        # Ctrl-C or a dead worker: what finished is stored; trials in flight are dropped
+        # (a restart runs them) and their workers stopped now rather than waited for.
+        processes = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_dask(
