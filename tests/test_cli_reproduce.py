@@ -97,3 +97,31 @@ def test_progress_bar_shows_counts_and_eta():
     assert "ETA ?" in lines[0]
     assert "3/10" in lines[1]
     assert "ETA 0:00:" in lines[1]
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_process_pool_stops_at_once_and_resumes(tmp_path):
+    out = tmp_path / "int"
+    cmd = [sys.executable, "-m", "toponav.cli", *ARGS, "--quiet", "--workers", "2",
+           "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            restore_signals=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while _count(out / "results.sqlite") < 1:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "the sweep never stored a trial"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        err = proc.stderr.read().decode()
+        proc.stderr.close()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert 1 <= _count(out / "results.sqlite") < TOTAL
+    assert main([*ARGS, "--quiet", "--out", str(out)]) == 0
+    assert _count(out / "results.sqlite") == TOTAL
