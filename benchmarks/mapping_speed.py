@@ -10,10 +10,10 @@ observations recorded. Measured in the same run, at those poses and ranges:
   over a window around the robot, vectorised over cells); its grid is checked to equal the
   kernel's, so the two do the same work;
 - ``step us``: ``Simulator.step`` (kinematics, collisions, the ring cast).
-- ``best us``: the fastest repeat of ``update us`` (least disturbed by other load).
 
-Every figure is the median over ``--repeats`` repeats of the mean over the drive. The
-machine may be shared: read the ratios. Target: ``update us`` <= 20.
+Every figure is the median over ``--repeats`` repeats of the mean over the drive, in CPU time
+of this process (``time.process_time``: what other jobs on a shared machine do not inflate);
+``(wall)`` is the wall-clock ``update us`` for comparison. Target: ``update us`` <= 20.
 
 Run: ``.venv/bin/python benchmarks/mapping_speed.py [--steps N] [--repeats R]``.
 """
@@ -129,18 +129,18 @@ def time_sim(world, robot, start, steps, seed):
     sim = Simulator(world, robot, seed=seed)
     sim.reset(start=start)
     cmds = random_commands(rng, steps, robot)
-    t0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     for cmd in cmds:
         sim.step(cmd)
-    return (time.perf_counter() - t0) / steps
+    return (time.process_time() - c0) / steps, (time.perf_counter() - w0) / steps
 
 
 def time_updates(make, scans):
     grid = make()
-    t0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     for obs in scans:
         grid.update(obs.pose, obs.ranges_m)
-    return (time.perf_counter() - t0) / len(scans), grid
+    return (time.process_time() - c0) / len(scans), (time.perf_counter() - w0) / len(scans)
 
 
 def main() -> int:
@@ -151,7 +151,7 @@ def main() -> int:
     args = parser.parse_args()
     robot = load_robot("khepera")
     header = (
-        f"{'world':<12} {'cells':>7} {'update us':>10} {'best us':>8} {'numpy us':>9}"
+        f"{'world':<12} {'cells':>7} {'update us':>10} {'(wall)':>8} {'numpy us':>9}"
         f" {'step us':>8} {'numpy/update':>12} {'update/step':>11}"
     )
     print(header)
@@ -175,18 +175,18 @@ def main() -> int:
             print(f"{name}: numpy baseline differs from the kernel in {bad} cells")
         upd, npy, step = [], [], []
         for _ in range(args.repeats):
-            upd.append(time_updates(make, scans)[0])
-            npy.append(time_updates(lambda c=check_kernel: NumpyGrid(c), scans[:300])[0])
+            upd.append(time_updates(make, scans))
+            npy.append(time_updates(lambda c=check_kernel: NumpyGrid(c), scans[:300]))
             step.append(time_sim(world, robot, start, args.steps, seed=1))
-        u, n, s = (statistics.median(x) * 1e6 for x in (upd, npy, step))
-        best = min(upd) * 1e6
+        u, n, s = (statistics.median(x[0] for x in v) * 1e6 for v in (upd, npy, step))
+        wall = statistics.median(x[1] for x in upd) * 1e6
         worst = max(worst, u)
         print(
-            f"{name:<12} {world.frame.rows * world.frame.cols:>7} {u:>10.2f} {best:>8.2f}"
+            f"{name:<12} {world.frame.rows * world.frame.cols:>7} {u:>10.2f} {wall:>8.2f}"
             f" {n:>9.1f} {s:>8.1f} {n / u:>11.0f}x {u / s:>10.2f}x"
         )
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"\n(load average {load:.1f} on {os.cpu_count()} CPUs: absolute times scale with it)")
+    print(f"\n(load average {load:.1f} on {os.cpu_count()} CPUs: wall-clock times scale with it)")
     verdict = "meets" if worst <= TARGET_US else "MISSES"
     print(f"slowest update {worst:.2f} us per 24-sonar scan: {verdict} the {TARGET_US:.0f} us")
     return 0
