@@ -150,3 +150,29 @@ def test_random_unknown_masks_keep_components_and_free_segments(free, unknown_bi
     unknown = unknown_big[: free.shape[0], : free.shape[1]] & ~free
     topo = build_graph(free, GridFrame(free.shape, FRAME_RES), unknown=unknown)
     check_topology(topo, free)
+
+
+def _corridor_with_speck() -> np.ndarray:
+    free = np.zeros((11, 40), bool)
+    free[1:10, 1:39] = True
+    free[5, 20] = False  # a one-cell noise speck in the middle of the corridor
+    return free
+
+
+def test_loop_around_a_noise_speck_collapses_to_one_chain():
+    free = _corridor_with_speck()
+    frame = GridFrame(free.shape, FRAME_RES)
+    kept = build_graph(free, frame, min_hole_m2=0.0)
+    assert nx.cycle_basis(kept.graph)  # the loop around the speck is there
+    pruned = build_graph(free, frame)
+    assert not nx.cycle_basis(pruned.graph)
+    assert pruned.n_nodes < kept.n_nodes
+    check_topology(pruned, free)  # every segment still avoids the speck
+    assert not pruned.free[5, 20]
+
+
+def test_loop_around_a_real_obstacle_is_kept():
+    free = _corridor_with_speck()
+    free[4:7, 19:22] = False  # 9 cells: above the default 4-cell limit
+    topo = build_graph(free, GridFrame(free.shape, FRAME_RES))
+    assert nx.cycle_basis(topo.graph)

@@ -26,7 +26,13 @@ from scipy import ndimage
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology.chaining import Chains, chain_skeleton
-from toponav.topology.pruning import ChainGraph, path_length_cells, prune_spurs, prune_unknown
+from toponav.topology.pruning import (
+    ChainGraph,
+    path_length_cells,
+    prune_small_loops,
+    prune_spurs,
+    prune_unknown,
+)
 from toponav.topology.splitting import METHODS, max_deviation_index, split_paths
 from toponav.topology.thinning import thin
 
@@ -136,6 +142,7 @@ def build_graph(
     spur_clearance_ratio: float = 2.0,
     unknown_margin_m: float | None = None,
     min_component_m2: float | None = None,
+    min_hole_m2: float | None = None,
 ) -> TopoGraph:
     """Navigation graph of the free space of a grid (thinning, chaining, pruning, splitting).
 
@@ -164,6 +171,9 @@ def build_graph(
         Distance kept between leaf tips and unknown cells. Default 2 cells.
     min_component_m2 : float, optional
         Free components smaller than this are dropped. Default 9 cells.
+    min_hole_m2 : float, optional
+        A loop of the graph around obstacles all smaller than this keeps one chain (noise
+        specks of SLAM maps); the obstacles stay blocked. Default 4 cells; 0 keeps every loop.
 
     Returns
     -------
@@ -193,6 +203,7 @@ def build_graph(
     ratio = _metres("spur_clearance_ratio", spur_clearance_ratio, 2.0)
     margin_m = _metres("unknown_margin_m", unknown_margin_m, 2 * res)
     min_m2 = _metres("min_component_m2", min_component_m2, 9 * res * res)
+    hole_m2 = _metres("min_hole_m2", min_hole_m2, 4 * res * res)
 
     work = free_arr if unknown_arr is None else free_arr & ~unknown_arr
     if clear_m > 0:
@@ -207,6 +218,7 @@ def build_graph(
     chains = chain_skeleton(skeleton)
     t3 = time.perf_counter()
     cg = ChainGraph.from_chains(chains)
+    prune_small_loops(cg, blocked, min_hole_cells=hole_m2 / (res * res) - 1e-9)
     prune_spurs(cg, blocked, prune_length_cells=prune_m / res, spur_clearance_ratio=ratio)
     if unknown_arr is not None:
         prune_unknown(cg, unknown_arr, margin_cells=margin_m / res)
@@ -238,6 +250,7 @@ def build_graph(
         "spur_clearance_ratio": ratio,
         "unknown_margin_m": margin_m,
         "min_component_m2": min_m2,
+        "min_hole_m2": hole_m2,
     }
     return TopoGraph(
         graph=nx.freeze(graph),

@@ -18,8 +18,12 @@ re-split, and every final segment is checked against the free space.
   removed (or, if it is its component's only chain, reduced to its pixel farthest from the
   unknown).
 
-Only leaf chains are ever removed and a junction node always stays, so pruning never
-disconnects a graph component and never removes one.
+- **Small loops**: of two chains joining the same nodes around holes all smaller than
+  ``min_hole_m2`` (noise specks of SLAM maps), the longer goes; so does a self-loop hung on a
+  junction around such a hole. Splitting would otherwise add nodes around every speck.
+
+Spur and unknown pruning only remove leaf chains, loop pruning only one chain of a loop, and a
+junction node always stays, so pruning never disconnects a graph component nor removes one.
 """
 
 from __future__ import annotations
@@ -296,3 +300,119 @@ def prune_unknown(
         if not changed:
             break
     return changes
+
+
+@njit(cache=True)
+def _largest_hole_inside(ring, rep_rows, rep_cols, sizes):
+    """Size of the largest hole whose pixel lies inside the closed pixel ring (-1 if none).
+
+    Holes are sorted by row, so the ring's row span is one slice; the test is even-odd ray
+    casting. A hole never meets the ring (the ring runs through free pixels), so one pixel
+    of it decides.
+    """
+    r_lo = ring[:, 0].min()
+    r_hi = ring[:, 0].max()
+    c_lo = ring[:, 1].min()
+    c_hi = ring[:, 1].max()
+    i0 = np.searchsorted(rep_rows, r_lo)
+    i1 = np.searchsorted(rep_rows, r_hi + 1)
+    m = ring.shape[0]
+    best = -1
+    for h in range(i0, i1):
+        y = rep_rows[h]
+        x = rep_cols[h]
+        if x < c_lo or x > c_hi:
+            continue
+        odd = False
+        for k in range(m):
+            ay = ring[k, 0]
+            ax = ring[k, 1]
+            by = ring[(k + 1) % m, 0]
+            bx = ring[(k + 1) % m, 1]
+            if (ay > y) != (by > y):
+                xs = ax + (y - ay) * (bx - ax) / (by - ay)
+                if x < xs:
+                    odd = not odd
+        if odd and sizes[h] > best:
+            best = sizes[h]
+    return best
+
+
+def prune_small_loops(g: ChainGraph, blocked: NDArray[np.bool_], *, min_hole_cells: float) -> int:
+    """Collapse loops of one or two chains around obstacles smaller than ``min_hole_cells``.
+
+    Noise specks in SLAM maps are holes of the free space; thinning keeps each as a loop (two
+    chains between the same junctions, or a self-loop), and each loop costs split nodes. A
+    loop that encloses only holes smaller than the limit keeps its shorter chain (a self-loop
+    on a junction goes). A pure ring (a self-loop on a node with nothing else) stays, so a
+    component never loses its graph. Returns the number of chains removed.
+    """
+    if min_hole_cells <= 0:
+        return 0
+    removed = 0
+    holes = None
+    for _ in range(10):
+        groups: dict[tuple[int, int], list[int]] = {}
+        for eid, (a, b, _) in g.edges.items():
+            groups.setdefault((min(a, b), max(a, b)), []).append(eid)
+        loops = [
+            (key, eids) for key, eids in groups.items()
+            if (key[0] != key[1] and len(eids) >= 2)
+            or (key[0] == key[1] and g.degree(key[0]) > 2)
+        ]
+        if not loops:
+            break
+        if holes is None:
+            holes = _hole_table(blocked)
+        rep_rows, rep_cols, sizes = holes
+        cut = []
+        for (a, b), eids in loops:
+            order = sorted(eids, key=lambda e: path_length_cells(g.edges[e][2]))
+            if a == b:
+                candidates = [(e, g.edges[e][2]) for e in order]
+            else:
+                keep = order[0]
+                candidates = [(e, np.concatenate([g.oriented(keep, a), g.oriented(e, b)[1:]]))
+                              for e in order[1:]]
+            for e, ring in candidates:
+                largest = _largest_hole_inside(ring, rep_rows, rep_cols, sizes)
+                if 0 <= largest < min_hole_cells:
+                    cut.append((e, a, b))
+        if not cut:
+            break
+        for e, _, _ in cut:
+            if e in g.edges:
+                g.remove_edge(e)
+                removed += 1
+        ends = {n for _, u, v in cut for n in (u, v)}
+        g.merge_degree_two({n for n in ends if n in g.node_rc})
+    return removed
+
+
+def _hole_table(blocked: NDArray[np.bool_]) -> tuple[NDArray, NDArray, NDArray]:
+    """Row, column (sorted by row) and size of one pixel of every hole of the free space.
+
+    A hole is a 4-connected blocked region that does not touch the raster's border.
+    """
+    from scipy import ndimage  # noqa: PLC0415
+
+    labels, n = ndimage.label(np.pad(blocked, 1, constant_values=True))
+    labels = labels[1:-1, 1:-1]
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    outer = 1  # the padding ring is labelled first (raster order starts on it)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    boxes = ndimage.find_objects(labels)
+    reps, out_sizes = [], []
+    for lab in range(1, n + 1):
+        box = boxes[lab - 1]
+        if lab == outer or box is None:
+            continue
+        local = np.argwhere(labels[box] == lab)[0]
+        reps.append((box[0].start + local[0], box[1].start + local[1]))
+        out_sizes.append(sizes[lab])
+    rep_arr = np.array(reps, np.int64).reshape(-1, 2)
+    order = np.argsort(rep_arr[:, 0], kind="stable")
+    rep_arr = rep_arr[order]
+    return (np.ascontiguousarray(rep_arr[:, 0]), np.ascontiguousarray(rep_arr[:, 1]),
+            np.array(out_sizes, np.int64)[order])
