@@ -2,8 +2,9 @@
 
 The data come from the results store only (no trial is re-run): every row keeps its coverage
 samples and compact artifacts (trajectory, final map, final graph; see
-:mod:`toponav.experiment.trialdata`). The run shown per arena and planner is the trial with
-the median simulated time, so the picture is a typical run rather than the best one.
+:mod:`toponav.experiment.trialdata`). The runs shown per arena start from one pose: that of
+the topological planner's trial with the median simulated time (a typical run, not the best
+one), and every other planner's trial from the same start.
 """
 
 from __future__ import annotations
@@ -100,12 +101,19 @@ def draw_run(ax: plt.Axes, row: TrialRow) -> None:
 
 
 def plot_runs(rows: Sequence[TrialRow], path: Path, *, title: str = "") -> Path:
-    """One panel per planner: the representative trial's map, trajectory and graph."""
+    """One panel per planner, all from the same start.
+
+    The start is that of the lead planner's (topological if present) median trial.
+    """
     planners = _planners(rows)
+    lead = "topological" if "topological" in planners else planners[0]
+    start = representative([r for r in rows if r.planner == lead]).config.get("start")
     fig, axes = plt.subplots(1, len(planners), figsize=(3.2 * len(planners), 3.5), dpi=110,
                              squeeze=False)  # fmt: skip
     for ax, planner in zip(axes[0], planners, strict=True):
-        draw_run(ax, representative([r for r in rows if r.planner == planner]))
+        own = [r for r in rows if r.planner == planner]
+        same = [r for r in own if r.config.get("start") == start]
+        draw_run(ax, same[0] if same else representative(own))
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
