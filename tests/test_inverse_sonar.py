@@ -116,7 +116,7 @@ def test_kernel_reports_bad_input_and_changes_nothing():
     p = pack_parameters(frame, ROBOT, model)
     angles = ROBOT.sonar.angles_rad()
     mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
-    scratch = np.empty((2, scratch_size(frame, ROBOT, model)))
+    scratch = np.empty((3, scratch_size(frame, ROBOT, model)))
     bad = np.full(24, 0.1)
     bad[5] = np.nan
     assert scan_kernel(lo, counts, p, mounts, scratch, bad, 0.2, 0.2, 0.0) == STATUS_BAD_RANGE

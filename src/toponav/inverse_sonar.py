@@ -174,8 +174,9 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
         :func:`pack_parameters` of the grid's frame, robot and model.
     mounts : ndarray of float64, shape (n_sonars, 2)
         ``(cos, sin)`` of each sonar's mount angle relative to the heading.
-    scratch : ndarray of float64, shape (2, scratch_size(...))
-        Room for one max-range cone's gathered cells (flat index, squared distance).
+    scratch : ndarray of float64, shape (3, scratch_size(...))
+        Room for one max-range cone's cleared cells (flat index, squared distance, old
+        log-odds), to undo the clearing beyond a cell already held occupied.
     ranges_m : ndarray of float64, shape (n_sonars,)
         Echo distances from the body edge; ``>= range_m`` means no echo.
     x_m, y_m, theta_rad : float
@@ -218,6 +219,7 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
     flat = lo.reshape(rows * cols)
     buf_idx = scratch[0]
     buf_d2 = scratch[1]
+    buf_old = scratch[2]
     cos_t = math.cos(theta_rad)
     sin_t = math.sin(theta_rad)
     for k in range(n):
@@ -273,10 +275,11 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
         inv_a = 1.0 / a_i if abs(a_i) > 1e-12 else 0.0
         inv_c = 1.0 / c_i if abs(c_i) > 1e-12 else 0.0
         inv_d = 1.0 / d_i if abs(d_i) > 1e-12 else 0.0
-        # A max-range reading under stop_known first gathers its cells (flat index and
-        # squared distance) and the distance of the nearest one already held occupied, then
-        # clears the gathered cells nearer than that; every other cone updates in one pass.
-        gather = stop_known and not echo and counts[1] + n_occ > 0
+        # A max-range reading under stop_known clears its cells at once, noting each changed
+        # one (flat index, squared distance, old value) and the distance of the nearest cell
+        # already held occupied; if there is one, the clearing at and beyond it is undone.
+        # (Most such cones meet no known wall, so this beats a first pass that only looks.)
+        undoable = stop_known and not echo and counts[1] + n_occ > 0
         n_buf = 0
         for o in range(o0, o1 + 1):
             po = o + 0.5 - s_o
@@ -295,16 +298,23 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
             i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
             i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
             base = o * st_o
-            if gather:
+            if undoable:
                 for i in range(i0, i1 + 1):
                     pi = i + 0.5 - s_i
                     dist2 = pi * pi + po2
                     idx = base + i * st_i
-                    if flat[idx] > occ_thr:
+                    old = flat[idx]
+                    if old > occ_thr:
                         free2 = min(free2, dist2)
-                    buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
-                    buf_d2[n_buf] = dist2
-                    n_buf += 1
+                    if old > floor:  # clear now, note the cell in case it must be undone
+                        new = max(old + l_clear, floor)
+                        flat[idx] = new
+                        n_free += int(new < free_thr) - int(old < free_thr)
+                        n_occ += int(new > occ_thr) - int(old > occ_thr)
+                        buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
+                        buf_d2[n_buf] = dist2
+                        buf_old[n_buf] = old
+                        n_buf += 1
                 continue
             side_o = po * b_o
             for i in range(i0, i1 + 1):
@@ -325,15 +335,17 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
                 flat[idx] = new
                 n_free += int(new < free_thr) - int(old < free_thr)
                 n_occ += int(new > occ_thr) - int(old > occ_thr)
-        for j in range(n_buf):
-            # the same squared distance as in the gather, so a stopping cell is never cleared
-            if buf_d2[j] < free2:
-                idx = int(buf_idx[j])
-                old = flat[idx]
-                new = old if old <= floor else max(old + l_clear, floor)
-                flat[idx] = new
-                n_free += int(new < free_thr) - int(old < free_thr)
-                n_occ += int(new > occ_thr) - int(old > occ_thr)
+        if free2 < free_end * free_end:
+            # A cell already held occupied lies in the cone: undo the clearing at and beyond
+            # it (the same squared distances as when cleared, so the stopping cell is kept).
+            for j in range(n_buf):
+                if buf_d2[j] >= free2:
+                    idx = int(buf_idx[j])
+                    new = flat[idx]
+                    old = buf_old[j]
+                    flat[idx] = old
+                    n_free -= int(new < free_thr) - int(old < free_thr)
+                    n_occ -= int(new > occ_thr) - int(old > occ_thr)
     # The body stands here: every cell whose centre lies under it is free for certain.
     body2 = body_c * body_c
     r0 = max(math.floor(vc - body_c), 0)
@@ -357,7 +369,7 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
 
 
 def scratch_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
-    """Length of the ``scratch`` rows :func:`scan_kernel` needs: the largest cone's square.
+    """Length of the three ``scratch`` rows of :func:`scan_kernel`: the largest cone's square.
 
     Parameters
     ----------

@@ -77,7 +77,7 @@ class OccupancyGrid:
         self._lo = np.zeros(frame.shape, dtype=np.float64)
         self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
         self._params = pack_parameters(frame, robot, model)
-        self._scratch = np.empty((2, scratch_size(frame, robot, model)))
+        self._scratch = np.empty((3, scratch_size(frame, robot, model)))
         angles = robot.sonar.angles_rad()
         # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
         self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
