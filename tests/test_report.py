@@ -26,6 +26,7 @@ def _row(world, planner, seed, sim_time_s, *, status="ok", nodes=0, cells=0, sam
             "coverage": 0.995, "collisions": 0,
             "entities": {"grid_cells": cells, "graph_nodes": nodes, "graph_edges": nodes + 1},
             "t90_s": sim_time_s / 2, "t99_s": sim_time_s, "path_length_m": 3.0,
+            "decisions": 10, "planning_wall_s": 0.05,
         }
     codes = np.zeros((4, 5), np.uint8)
     codes[1:3, 1:4] = 1
@@ -86,6 +87,9 @@ def test_tables_put_ours_beside_the_paper():
     office2 = next(line for line in t2.splitlines() if line.startswith("| Office"))
     assert office2.split(" | ")[1:6] == ["28900", "20000", "110", "80", "81"]
     assert office2.rstrip(" |").endswith("250")
+    work = t2.split("## Planning work per trial")[1]
+    office3 = next(line for line in work.splitlines() if line.startswith("| Office"))
+    assert office3 == "| Office | 10 (5.0) | 10 (5.0) | 10 (5.0) |"
 
 
 def test_success_needs_coverage_and_no_collision():

@@ -86,6 +86,8 @@ class CellSummary:
         Sum over the trials.
     grid_cells, graph_nodes, graph_edges : float
         Means of the final entity counts.
+    decisions, planning_wall_s : float
+        Means of the plans computed per trial and the wall seconds spent on them.
     """
 
     world: str
@@ -104,6 +106,8 @@ class CellSummary:
     grid_cells: float
     graph_nodes: float
     graph_edges: float
+    decisions: float = math.nan
+    planning_wall_s: float = math.nan
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -159,6 +163,8 @@ def summarize(rows: Sequence[TrialRow]) -> dict[tuple[str, str], CellSummary]:
             grid_cells=_mean([e.get("grid_cells", 0) for e in entities]),
             graph_nodes=_mean([e.get("graph_nodes", 0) for e in entities]),
             graph_edges=_mean([e.get("graph_edges", 0) for e in entities]),
+            decisions=_mean([r.get("decisions", 0) for r in ran]),
+            planning_wall_s=_mean([r.get("planning_wall_s") or 0.0 for r in ran]),
         )
     return out
 
@@ -301,7 +307,35 @@ def table2_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
             ratio,
         ]
         lines.append("| " + " | ".join(row) + " |")
+    lines += ["", _work_markdown(summary)]
     return "\n".join(lines) + "\n"
+
+
+def _work_markdown(summary: dict[tuple[str, str], CellSummary]) -> str:
+    """Plans computed per trial and their wall-clock cost, per arena and planner."""
+    worlds, planners = _ordered(summary)
+    head = ["Arena"] + [f"{p} plans (ms each)" for p in planners]
+    lines = [
+        "## Planning work per trial",
+        "",
+        "Mean number of plans computed (cost matrices, graph builds, frontier searches) and "
+        "mean wall-clock milliseconds per plan on this machine. Planning costs no simulated "
+        "time here.",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for world in worlds:
+        row = [arena_title(world)]
+        for planner in planners:
+            c = summary.get((world, planner))
+            if c is None or math.isnan(c.decisions):
+                row.append("-")
+                continue
+            each_ms = 1000.0 * c.planning_wall_s / c.decisions if c.decisions else math.nan
+            row.append(f"{c.decisions:.0f} ({each_ms:.1f})")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
 
 
 def csv_record(row: TrialRow) -> dict[str, object]:
