@@ -1,23 +1,29 @@
 """Exploration by value iteration: Szabo's metric baseline (section 2.2, Fig. 4).
 
-Every ``replan_interval_s`` of simulated time, and whenever the robot reaches the goal
-region, the cost matrix of :mod:`toponav.explore.costfield` is recomputed on the current
-grid. Between replans the robot drives by the paper's resultant of three terms:
+Every ``replan_interval_s`` of simulated time, when the grid has classified
+``replan_new_cells`` new cells, and whenever the robot reaches the goal region, the cost
+matrix of :mod:`toponav.explore.costfield` is recomputed on the current grid. Between
+replans the robot drives by the paper's resultant of three terms:
 
 1. the cost-matrix gradient: the steepest-descent chain from the robot's cell, followed for
    ``lookahead_cells`` cells, aimed at its farthest point still in straight view within
    configuration space (the descent direction smoothed over a few cells);
 2. the robot's current heading (inertia, ``heading_weight``);
-3. the sonar avoidance term of :mod:`toponav.explore.behaviours` (``avoid_weight``),
+3. the sonar avoidance term of :mod:`toponav.explore.behaviours` (``avoid_weight``), on
+   echoes held for a few steps (a grazing wall echoes on one step and not the next),
 
 turned into wheel speeds by :func:`toponav.explore.behaviours.heading_command`.
 
+"Unexplored" means never classified: a cell whose evidence hovers at a threshold does not
+blink in and out of the goal set. In the goal region the robot stops and turns to let the
+sonars look; a goal that does not resolve there within ``goal_dwell_s`` is given up. When
+no goal is reachable with the nominal clearance, a tighter one is tried (a door a little
+wider than the body), followed at reduced speed.
+
 Termination: ``complete`` when the robot's configuration-space component holds no goal
-(no reachable unexplored cell; the reason says whether unknown cells remain that no place
-the body fits can see); ``stuck`` when neither the known map grows nor the cost-to-goal
-falls for ``stuck_timeout_s``. A goal region reached without its frontier resolving for
-``goal_dwell_s`` is given up (those frontier cells are ignored), so the robot never circles
-an unresolvable cell forever.
+(after a confirming look around; the reason says whether unexplored cells remain that no
+place the body fits can see); ``stuck`` when neither new cells are classified nor the
+cost-to-goal falls for ``stuck_timeout_s``.
 """
 
 from __future__ import annotations
@@ -27,7 +33,6 @@ import time
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from toponav.errors import require
 from toponav.explore.base import ExplorerStats, ExplorerStatus
@@ -40,177 +45,8 @@ from toponav.explore.behaviours import (
     sonar_geometry,
 )
 from toponav.explore.costfield import CostField, cost_to_unexplored, disc_offsets
+from toponav.explore.vi_kernels import descend, hold_echoes, mark_echoes, stamp_disc
 from toponav.types import Command
-
-
-@njit(cache=True)
-def _clear_in_field(cost, r0, c0, r1, c1):  # pragma: no cover - compiled
-    """Whether every cell the centre-to-centre segment crosses has a finite cost.
-
-    A segment through a cell corner may pass between two blocked cells: configuration space
-    already keeps the clearance, as do the diagonal moves of the field itself.
-    """
-    dr = r1 - r0
-    dc = c1 - c0
-    r = r0
-    c = c0
-    sr = 1 if dr > 0 else -1
-    sc = 1 if dc > 0 else -1
-    nr = abs(dr)
-    nc = abs(dc)
-    ir = 0
-    ic = 0
-    while ir < nr or ic < nc:
-        lhs = (2 * ir + 1) * nc
-        rhs = (2 * ic + 1) * nr
-        if ic >= nc or (ir < nr and lhs < rhs):
-            r += sr
-            ir += 1
-        elif ir >= nr or rhs < lhs:
-            c += sc
-            ic += 1
-        else:
-            r += sr
-            c += sc
-            ir += 1
-            ic += 1
-        if not np.isfinite(cost[r, c]):
-            return False
-    return True
-
-
-@njit(cache=True)
-def _descend(cost, passable, u, v, lookahead, search):  # noqa: PLR0917  # pragma: no cover
-    """Aim point of the steepest-descent chain from the cell under image point (u, v).
-
-    Returns ``(du, dv, cost_here, status)``: the image-frame offset from (u, v) to the aim
-    point, the cost at the start cell (the robot's, or the nearest configuration-space cell
-    within ``search``), and status 0 = no configuration-space cell near the robot,
-    1 = descending, 2 = standing in the goal region, 3 = no goal reachable from here.
-    """
-    rows, cols = cost.shape
-    r = math.floor(v)
-    c = math.floor(u)
-    br = -1
-    bc = -1
-    if 0 <= r < rows and 0 <= c < cols and passable[r, c]:
-        br = r
-        bc = c
-    else:
-        best = np.inf
-        for rr in range(r - search, r + search + 1):
-            for cc in range(c - search, c + search + 1):
-                if 0 <= rr < rows and 0 <= cc < cols and passable[rr, cc]:
-                    d = (rr + 0.5 - v) ** 2 + (cc + 0.5 - u) ** 2
-                    if d < best:
-                        best = d
-                        br = rr
-                        bc = cc
-    if br < 0:
-        return 0.0, 0.0, np.inf, 0
-    if not np.isfinite(cost[br, bc]):
-        return 0.0, 0.0, np.inf, 3
-    here = cost[br, bc]
-    if here == 0.0:
-        return 0.0, 0.0, 0.0, 2
-    diag = math.sqrt(2.0)
-    cr = br
-    cc_ = bc
-    ar = br
-    ac = bc
-    for _ in range(lookahead):
-        cur = cost[cr, cc_]
-        if cur == 0.0:
-            break
-        best_v = cur
-        nr = cr
-        nc = cc_
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                rr = cr + dr
-                cc = cc_ + dc
-                if (dr == 0 and dc == 0) or rr < 0 or rr >= rows or cc < 0 or cc >= cols:
-                    continue
-                val = cost[rr, cc] + (diag if dr != 0 and dc != 0 else 1.0)
-                if val < best_v - 1e-9 or (nr == cr and nc == cc_ and val <= best_v + 1e-9):
-                    best_v = val
-                    nr = rr
-                    nc = cc
-        if nr == cr and nc == cc_:
-            break
-        cr = nr
-        cc_ = nc
-        if (ar == br and ac == bc) or _clear_in_field(cost, br, bc, cr, cc_):
-            ar = cr
-            ac = cc_
-    return ac + 0.5 - u, ar + 0.5 - v, here, 1
-
-
-@njit(cache=True)
-def _mark_echoes(hits, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
-    """Record the cell of every echo in ``hits``; clear the cells under the body.
-
-    Returns the number of cells newly marked.
-    """
-    rows, cols = hits.shape
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    added = 0
-    for k in range(ranges.shape[0]):
-        d = ranges[k]
-        if d >= range_m:
-            continue
-        mx = cos_a[k] * ct - sin_a[k] * st
-        my = cos_a[k] * st + sin_a[k] * ct
-        # Half a cell past the echo distance: the reflecting face is at d, its cell behind.
-        t = body_cells + d / res_m + 0.5
-        c = math.floor(u + t * mx)
-        r = math.floor(v - t * my)
-        if 0 <= r < rows and 0 <= c < cols and not hits[r, c]:
-            hits[r, c] = True
-            added += 1
-    b2 = body_cells * body_cells
-    for r in range(
-        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
-    ):
-        for c in range(
-            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
-        ):
-            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
-                hits[r, c] = False
-    return added
-
-
-@njit(cache=True)
-def _stamp_disc(mask, u, v, radius_cells):  # pragma: no cover - compiled
-    """Set ``mask`` on every cell whose centre lies within ``radius_cells`` of (u, v)."""
-    rows, cols = mask.shape
-    r2 = radius_cells * radius_cells
-    added = 0
-    for r in range(
-        max(math.floor(v - radius_cells), 0), min(math.floor(v + radius_cells), rows - 1) + 1
-    ):
-        dv = r + 0.5 - v
-        for c in range(
-            max(math.floor(u - radius_cells), 0), min(math.floor(u + radius_cells), cols - 1) + 1
-        ):
-            du = c + 0.5 - u
-            if du * du + dv * dv <= r2 and not mask[r, c]:
-                mask[r, c] = True
-                added += 1
-    return added
-
-
-@njit(cache=True)
-def _hold_echoes(held, ranges, growth_m):  # pragma: no cover - compiled
-    """``held = min(ranges, held + growth)``: a near echo fades out over a few steps.
-
-    Under the incidence rule a wall seen at a grazing angle echoes on one step and not the
-    next; the avoidance term must not forget it in between.
-    """
-    for k in range(ranges.shape[0]):
-        grown = held[k] + growth_m
-        held[k] = ranges[k] if ranges[k] < grown else grown
 
 
 class ValueIterationExplorer:
@@ -384,7 +220,7 @@ class ValueIterationExplorer:
         v = rows - (pose.y_m - oy) / res
         geom = self._geometry
         if self.sticky_echoes:
-            self._hit_count += _mark_echoes(
+            self._hit_count += mark_echoes(
                 self._hits,
                 obs.ranges_m,
                 geom.cos_a,
@@ -397,7 +233,7 @@ class ValueIterationExplorer:
                 geom.range_m,
             )
         if self.close_look_m is not None:
-            self._close_count += _stamp_disc(self._close, u, v, self._close_cells)
+            self._close_count += stamp_disc(self._close, u, v, self._close_cells)
         known = grid.known_count()
         if t >= self._next_replan_s or (
             known - self._known_at_plan >= self.replan_new_cells
@@ -406,7 +242,7 @@ class ValueIterationExplorer:
             self._replan(grid, t, u, v)
             if self._status.state != "running":
                 return Command(0.0, 0.0)
-        du, dv, _, state = _descend(
+        du, dv, _, state = descend(
             self._field.cost, self._field.passable, u, v, self.lookahead_cells, self._search_cells
         )
         if state == 2:
@@ -418,7 +254,7 @@ class ValueIterationExplorer:
                 self._replan(grid, t, u, v)
                 if self._status.state != "running":
                     return Command(0.0, 0.0)
-                du, dv, _, state = _descend(
+                du, dv, _, state = descend(
                     self._field.cost,
                     self._field.passable,
                     u,
@@ -445,7 +281,7 @@ class ValueIterationExplorer:
                 # image (du, dv) -> world (dx, dy) = (du, -dv)
                 dx += self.gradient_weight * du / norm
                 dy -= self.gradient_weight * dv / norm
-        _hold_echoes(self._held, obs.ranges_m, self._hold_growth_m)
+        hold_echoes(self._held, obs.ranges_m, self._hold_growth_m)
         ax, ay, front = avoidance_vector(
             self._held, self._geometry, influence_m=self.avoid_influence_m
         )
@@ -601,13 +437,11 @@ class ValueIterationExplorer:
     ) -> tuple[CostField, float, int]:
         """The nominal field, or the tight one when only that reaches a goal from here."""
         field = self._compute(free, unknown, walls, occupied, self._body_cells)
-        _, _, here, state = _descend(field.cost, field.passable, u, v, 1, self._search_cells)
+        _, _, here, state = descend(field.cost, field.passable, u, v, 1, self._search_cells)
         self._tight = False
         if state in (0, 3) and self._tight_cells < self._body_cells:
             tight = self._compute(free, unknown, walls, occupied, self._tight_cells)
-            _, _, t_here, t_state = _descend(
-                tight.cost, tight.passable, u, v, 1, self._search_cells
-            )
+            _, _, t_here, t_state = descend(tight.cost, tight.passable, u, v, 1, self._search_cells)
             if t_state in (1, 2) or (state == 0 and t_state == 3):
                 self._tight = t_state in (1, 2)
                 return tight, t_here, t_state
