@@ -71,7 +71,8 @@ def grids_for(arena: str) -> dict[str, OccupancyGrid]:
 def value_iteration_case(kind: str, grid: OccupancyGrid, repeats: int) -> dict[str, Any]:
     """One cost matrix as the explorer computes it, beside Dijkstra on the same masks.
 
-    Walls count as close-look targets (the explorer's default) except on ``one-goal``.
+    Walls count as targets (the explorer's ``close_look_m`` option, its heaviest goal set)
+    except on ``one-goal``; the default explorer plans on unknown cells only.
     """
     res = grid.frame.resolution_m
     body = (ROBOT.body_radius_m + 0.01) / res
