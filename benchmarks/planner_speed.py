@@ -1,7 +1,7 @@
 """Planner decision speed on the paper's arenas.
 
 One value-iteration cost-matrix computation (Szabo section 2.2: masks, configuration space,
-goals, Gauss-Seidel sweeps to convergence) per arena, on two grids:
+goals, Gauss-Seidel sweeps to convergence) per arena, on three grids:
 
 - ``partial``: the grid after a short value-iteration run (realistic mid-exploration map),
 - ``known``: the fully known grid (every free cell free, every wall occupied; the goals are
