@@ -54,6 +54,8 @@ from toponav.types import Command
 
 # Simulated seconds before planning again when the robot has no configuration-space cell.
 _RETRY_S = 0.5
+# Look-ahead of the map-based front clearance (beyond it the sonars are enough).
+_MAP_HORIZON_M = 0.06
 if TYPE_CHECKING:
     from toponav.mapping import OccupancyGrid
     from toponav.robot import RobotSpec
@@ -104,6 +106,8 @@ class FrontierParams:
         Weight of the avoidance vector against the unit vector toward the path.
     echo_relax_m : float
         Most a remembered echo may recede per step (specular misses read as no echo).
+    contact_m : float
+        An echo this close on the front half stops forward motion (turn away only).
     """
 
     clearance_m: float = 0.008
@@ -124,6 +128,7 @@ class FrontierParams:
     avoid_influence_m: float = 0.025
     avoid_gain: float = 1.0
     echo_relax_m: float = 0.005
+    contact_m: float = 0.01
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -137,6 +142,36 @@ class FrontierParams:
                 "replan_period_s and lookahead_m must be > 0 and min_frontier_cells >= 1, got "
                 f"{self.replan_period_s}, {self.lookahead_m}, {self.min_frontier_cells}"
             )
+
+
+def _map_travel_m(grid: OccupancyGrid, pose: Any, body_radius_m: float) -> float:
+    """How far the body can drive straight ahead before touching a known-occupied cell.
+
+    Each occupied cell near the robot is taken as a disc of a quarter cell (less than the
+    clearance of the tightest plan, so a planned path is never blocked by its own map); the
+    body meets the one at ``along`` metres ahead and ``across`` to the side after
+    ``along - sqrt(R^2 - across^2)`` with ``R`` the two radii summed (``inf`` if none).
+    """
+    frame = grid.frame
+    res = frame.resolution_m
+    radius = body_radius_m + 0.25 * res
+    k = math.ceil((radius + _MAP_HORIZON_M) / res)
+    r, c = (int(v) for v in frame.world_to_cell(pose.x_m, pose.y_m))
+    r0, c0 = max(r - k, 0), max(c - k, 0)
+    window = grid.log_odds[r0 : r + k + 1, c0 : c + k + 1] > grid.model.occupied_threshold
+    rows, cols = np.nonzero(window)
+    if rows.size == 0:
+        return math.inf
+    x, y = frame.cell_to_world(rows + r0, cols + c0)
+    dx, dy = x - pose.x_m, y - pose.y_m
+    cos_t, sin_t = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+    along = dx * cos_t + dy * sin_t
+    across = -dx * sin_t + dy * cos_t
+    hit = (along > 0.0) & (np.abs(across) < radius)
+    if not hit.any():
+        return math.inf
+    travel = along[hit] - np.sqrt(radius * radius - across[hit] ** 2)
+    return max(0.0, float(travel.min()))
 
 
 class FrontierExplorer:
@@ -240,7 +275,7 @@ class FrontierExplorer:
         ):
             self._ban_goal(grid)  # no progress toward it: give it up and replan now
             self._next_plan_s = t
-        return self._steer(obs)
+        return self._steer(grid, obs)
 
     # -- planning ---------------------------------------------------------------------
     def _plan(self, grid: OccupancyGrid, obs: Observation) -> None:
@@ -407,7 +442,7 @@ class FrontierExplorer:
         px, py = self._path_xy[self._path_i]
         return math.hypot(px - x_m, py - y_m) + float(self._path_left[self._path_i])
 
-    def _steer(self, obs: Observation) -> Command:
+    def _steer(self, grid: OccupancyGrid, obs: Observation) -> Command:
         path, pose = self._path_xy, obs.pose
         # Echo memory against specular misses: a static obstacle cannot recede faster than
         # the robot moves or turns away, so a sonar's range may grow by at most
@@ -426,6 +461,8 @@ class FrontierExplorer:
         # meets after range / cos(phi); this also sees a wall ahead at the side sonars.
         ahead = self._geometry.cos_a > 0.25
         front = float(np.min(ranges[ahead] / self._geometry.cos_a[ahead]))
+        # The map remembers walls in the world frame, whatever the sonars miss while turning.
+        front = min(front, _map_travel_m(grid, pose, self._robot.body_radius_m))
         if path is None or len(path) == 0 or self._arrived_s is not None:
             # No path, or waiting at the goal for the sonars: turn on the spot (sees around).
             return Command(0.0, 0.5 * self._robot.max_turn_rate_radps)
@@ -442,6 +479,14 @@ class FrontierExplorer:
         g = self.params.avoid_gain
         wx = dx / norm + g * (ax * cos_t - ay * sin_t)
         wy = dy / norm + g * (ax * sin_t + ay * cos_t)
-        return heading_command(
+        command = heading_command(
             pose.theta_rad, math.atan2(wy, wx), self._robot, self._drive, front_m=front
         )
+        # Touching distance on the front half (side sonars included): no forward motion, turn
+        # away from the nearest such echo. An arc would press the body into it.
+        side = self._geometry.cos_a > -0.1
+        k = int(np.argmin(np.where(side, ranges, np.inf)))
+        if ranges[k] < self.params.contact_m and command.v_mps > 0.0:
+            away = -1.0 if self._geometry.sin_a[k] > 0.0 else 1.0
+            return Command(0.0, away * 0.5 * self._robot.max_turn_rate_radps)
+        return command
