@@ -273,4 +273,8 @@ def _run_dask(
             for key, cfg in pending
         }
         for future in as_completed(list(futures), loop=client.loop):
-            record(futures[future], future.result())
+            try:
+                outcome = future.result()
+            except Exception:  # e.g. KilledWorker: the trial crashed its worker repeatedly
+                outcome = TrialOutcome(status="error", error=traceback.format_exc())
+            record(futures[future], outcome)
