@@ -9,6 +9,7 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
+from toponav.cli import main
 from toponav.errors import InvalidParameterError
 from toponav.experiment.episode import EpisodeConfig, run_episode
 from toponav.plot.animate import select_frames, sonar_wedges, write_episode_animation
@@ -55,3 +56,15 @@ def test_gif_of_a_short_run(tmp_path, planner):
     bare = run_episode(config)
     with pytest.raises(InvalidParameterError, match="record_trace"):
         write_episode_animation(bare, tmp_path / "x.gif")
+
+
+@pytest.mark.slow
+def test_toponav_run_animate_writes_the_gif(tmp_path):
+    out = tmp_path / "run"
+    args = ["run", "--world", TINY, "--planner", "value-iteration", "--max-sim-time", "6",
+            "--quiet", "--out", str(out)]  # fmt: skip
+    assert main([*args, "--animate"]) == 0
+    frames = imageio.mimread(out / "exploration.gif")
+    assert len(frames) >= 2
+    assert main([*args, "--animate", "custom.gif"]) == 0
+    assert (out / "custom.gif").stat().st_size > 0
