@@ -87,12 +87,15 @@ def test_a_trial_that_raises_is_recorded_and_the_others_finish(tmp_path):
 
 @pytest.mark.slow
 def test_process_pool_matches_in_process(tmp_path):
-    configs = _configs()
+    bad = EpisodeConfig(world=TINY, planner="frontier", seed=0, max_sim_time_s=5.0,
+                        planner_params=(("no_such_parameter", 1.0),))
+    configs = [*_configs(), bad]
     with ResultStore(tmp_path / "a.sqlite") as a, ResultStore(tmp_path / "b.sqlite") as b:
         keys = sweep(configs, a, workers=1).keys
         pooled = sweep(configs, b, workers=2)
-        assert pooled.ran == len(configs)
+        assert (pooled.ran, pooled.errors) == (len(configs), 1)
         assert _comparable(a, keys) == _comparable(b, keys)
+        assert "no_such_parameter" in b.get(trial_key(bad)).error
 
 
 @pytest.mark.slow
