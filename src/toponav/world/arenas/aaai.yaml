@@ -29,7 +29,9 @@ shapes:
   - {type: wall, points: [[1.33, 0.27], [1.5, 0.27]]}
   - {type: wall, points: [[0.5, 0.0], [0.5, 0.27]]}
   - {type: wall, points: [[1.0, 0.0], [1.0, 0.27]]}
-  # a pillar in the lower corridor and cabinets in two corner rooms
-  - {type: circle, center: [0.75, 0.36], radius: 0.025}
+  # a pillar in the left room of the central block, and cabinets in two corner rooms.
+  # (A pillar in the lower corridor left two 57.5 mm gaps for the 57 mm Khepera body, so
+  # the bottom-centre room was reachable only with 0.5 mm to spare: not a fair arena.)
+  - {type: circle, center: [0.47, 0.60], radius: 0.03}
   - {type: box, min: [0.0, 1.11], max: [0.16, 1.233]}
   - {type: box, min: [1.36, 0.0], max: [1.5, 0.11]}
