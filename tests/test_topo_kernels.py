@@ -85,3 +85,60 @@ def test_exposure_gives_up_only_cells_in_sight():
     assert not ignored[19:23, 25].any()  # behind the wall: no exposure
     assert ignored[:, 25].any()
     assert not ignored[:, :25].any()  # only frontier cells are given up
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.0, 5.0), st.sampled_from([0.0, 0.02, 0.1, 0.4]))
+def test_config_free_fast_equals_configuration_free(seed, radius, density):
+    from scipy import ndimage  # noqa: PLC0415
+
+    from toponav.world.reachability import body_footprint  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    blocked = rng.random(shape) < density
+    # The reference: scipy's dilation by the body footprint, outside the raster blocked.
+    fp = body_footprint(radius)
+    pad = fp.shape[0] // 2
+    padded = np.pad(blocked, pad, constant_values=True)
+    expected = ~ndimage.binary_dilation(padded, structure=fp)[
+        pad : pad + shape[0], pad : pad + shape[1]
+    ]
+    assert np.array_equal(tk.config_free_fast(blocked, radius), expected)
+
+
+def _frontier_reference(free, unknown, ignored, min_piece):
+    from scipy import ndimage  # noqa: PLC0415
+
+    mask = unknown & gn.dilate8(free) & ~ignored
+    labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    keep = sizes >= min_piece
+    keep[0] = False
+    return keep[labels] if min_piece > 1 else mask
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 8))
+def test_frontier_mask_matches_label_and_bincount(seed, min_piece):
+    rng = np.random.default_rng(seed)
+    state = rng.integers(0, 3, size=(25, 31))  # 0 free, 1 unknown, 2 occupied
+    free, unknown = state == 0, state == 1
+    ignored = rng.random(state.shape) < 0.05
+    got = gn.frontier_mask(free, unknown, ignored, min_piece_cells=min_piece)
+    assert np.array_equal(got, _frontier_reference(free, unknown, ignored, min_piece))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.5, 6.0))
+def test_count_in_discs_matches_brute_force(seed, radius_cells):
+    rng = np.random.default_rng(seed)
+    frame = GridFrame((30, 40), 0.01)
+    mask = rng.random(frame.shape) < 0.05
+    xy = rng.uniform([-0.02, -0.02], [0.42, 0.32], size=(12, 2))  # some points off the grid
+    got = gn.count_in_discs(mask, frame, xy, radius_cells * 0.01)
+    r0, c0 = frame.world_to_cell(xy[:, 0], xy[:, 1])
+    rows, cols = np.nonzero(mask)
+    for i in range(len(xy)):
+        inside = (rows - r0[i]) ** 2 + (cols - c0[i]) ** 2 <= radius_cells**2
+        assert got[i] == int(inside.sum())

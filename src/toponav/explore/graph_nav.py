@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
+from toponav.explore import topo_kernels as tk
 from toponav.frame import GridFrame
 from toponav.raycast import segment_is_clear
 
@@ -120,16 +121,15 @@ def frontier_mask(
     sonar leaves unresolved on a wall surface are worth no trip, while the edge of unexplored
     space is a long line of cells.
     """
-    mask = unknown & dilate8(free)
-    if ignored is not None:
-        mask &= ~ignored
-    if min_piece_cells > 1 and mask.any():
-        labels, count = ndimage.label(mask, structure=_EIGHT)
-        sizes = np.bincount(labels.ravel(), minlength=count + 1)
-        keep = sizes >= min_piece_cells
-        keep[0] = False
-        mask = keep[labels]
-    return mask
+    if ignored is None:
+        ignored = np.zeros(free.shape, dtype=np.bool_)
+    # One numba pass (mark, then flood each 8-connected piece to drop the small ones).
+    return tk.frontier_mask_kernel(
+        np.ascontiguousarray(free, dtype=np.bool_),
+        np.ascontiguousarray(unknown, dtype=np.bool_),
+        np.ascontiguousarray(ignored, dtype=np.bool_),
+        int(min_piece_cells),
+    )
 
 
 def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -145,30 +145,22 @@ def count_in_discs(
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    A summed-area table gives the count of the bounding square in O(1); only points whose
+    One numba pass (:func:`toponav.explore.topo_kernels.count_in_discs_kernel`): a
+    summed-area table gives the count of the bounding square in O(1); only points whose
     square holds any cell pay for the exact disc.
     """
-    counts = np.zeros(len(xy_m), dtype=np.int64)
-    if len(xy_m) == 0 or not mask.any():
-        return counts
-    rows, cols = frame.shape
-    k = math.floor(radius_m / frame.resolution_m)
+    if len(xy_m) == 0:
+        return np.zeros(0, dtype=np.int64)
     dr, dc = disc_offsets(radius_m / frame.resolution_m)
-    table = np.zeros((rows + 1, cols + 1), dtype=np.int64)
-    table[1:, 1:] = np.cumsum(np.cumsum(mask, axis=0), axis=1)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
-    for i, (r, c) in enumerate(zip(r0.tolist(), c0.tolist(), strict=True)):
-        top, bottom = max(r - k, 0), min(r + k + 1, rows)
-        left, right = max(c - k, 0), min(c + k + 1, cols)
-        if top >= bottom or left >= right:
-            continue
-        square = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
-        if square == 0:
-            continue
-        rr, cc = r + dr, c + dc
-        ok = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-        counts[i] = int(np.count_nonzero(mask[rr[ok], cc[ok]]))
-    return counts
+    return tk.count_in_discs_kernel(
+        np.ascontiguousarray(mask, dtype=np.bool_),
+        np.asarray(r0, dtype=np.int64),
+        np.asarray(c0, dtype=np.int64),
+        math.floor(radius_m / frame.resolution_m),
+        dr,
+        dc,
+    )
 
 
 def goal_node_scores(
@@ -247,6 +239,8 @@ def join_by_grid_path(
     node_xy_m: NDArray[np.float64],
     config_free: NDArray[np.bool_],
     frame: GridFrame,
+    *,
+    mcp: MCP_Geometric | None = None,
 ) -> tuple[object, float, tuple[tuple[float, float], ...]] | None:
     """Join a point to the graph through configuration space when no straight line is clear.
 
@@ -255,6 +249,9 @@ def join_by_grid_path(
     ``skimage.graph.MCP_Geometric``) through configuration space reaches the nearest node;
     it is shortened to straight segments that stay in configuration space ("string
     pulling", each segment checked by exact traversal).
+
+    ``mcp``: :func:`grid_path_finder` of ``config_free``, to share one between several
+    joins on the same configuration space.
 
     Returns
     -------
@@ -271,9 +268,13 @@ def join_by_grid_path(
     ok[ok] = config_free[nr[ok], nc[ok]]
     if not ok.any():
         return None
-    mcp = MCP_Geometric(np.where(config_free, 1.0, -1.0))
+    if mcp is None:
+        mcp = grid_path_finder(config_free)
     ends = [(int(r), int(c)) for r, c in zip(nr[ok], nc[ok], strict=True)]
-    cumulative, _ = mcp.find_costs([(r0, c0)], ends)
+    # Dijkstra stops at the first node it settles: the cheapest (the old full search to every
+    # node cost a flood of the whole component, ~3 ms; ties between equally far nodes may
+    # now go to another one of them).
+    cumulative, _ = mcp.find_costs([(r0, c0)], ends, find_all_ends=False)
     costs = np.array([cumulative[e] for e in ends])
     best = int(np.argmin(costs))
     if not np.isfinite(costs[best]):
@@ -298,6 +299,11 @@ def join_by_grid_path(
     length = sum(math.dist(pts[k], pts[k + 1]) for k in range(len(pts) - 1))
     via = tuple(reversed(pts[1:-1]))
     return node, float(length), via
+
+
+def grid_path_finder(config_free: NDArray[np.bool_]) -> MCP_Geometric:
+    """The minimum-cost path finder of :func:`join_by_grid_path` (unit cost in C-space)."""
+    return MCP_Geometric(np.where(config_free, 1.0, -1.0))
 
 
 def fallback_targets(
@@ -330,38 +336,31 @@ def fallback_targets(
         return []
     labels, count = ndimage.label(rest, structure=_EIGHT)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
-    dist, (ir, ic) = ndimage.distance_transform_edt(~config_free, return_indices=True)
     limit_cells = sense_radius_m / frame.resolution_m
-    rows, cols = np.nonzero(rest & (dist <= limit_cells))
-    lab = labels[rows, cols]
+    # The distance transform only matters within ``limit_cells`` of the frontier left: run it
+    # on that window (a cell's nearest C-space cell within the limit lies inside it).
+    rr, cc = np.nonzero(rest)
+    pad = math.ceil(limit_cells) + 1
+    top, left = max(int(rr.min()) - pad, 0), max(int(cc.min()) - pad, 0)
+    bottom = min(int(rr.max()) + pad + 1, rest.shape[0])
+    right = min(int(cc.max()) + pad + 1, rest.shape[1])
+    window = ~config_free[top:bottom, left:right]
+    if window.all():
+        return []
+    dist, (ir, ic) = ndimage.distance_transform_edt(window, return_indices=True)
+    rows, cols = np.nonzero(rest[top:bottom, left:right] & (dist <= limit_cells))
+    lab = labels[rows + top, cols + left]
     keep = sizes[lab] >= min_cells
     rows, cols, lab = rows[keep], cols[keep], lab[keep]
     order = np.lexsort((dist[rows, cols], lab))
-    blocked = ~free
+    # The sight checks of the candidates, nearest first per piece, in one numba pass.
+    picked = tk.fallback_pick_kernel(
+        rows, cols, lab, order, ir, ic, ~free[top:bottom, left:right], tries_per_piece
+    )
     targets = []
-    tried = 0
-    done_label = 0
-    prev = 0
-    for i in order.tolist():
-        k = int(lab[i])
-        if k != prev:
-            prev, tried = k, 0
-        if k == done_label or tried >= tries_per_piece:
-            continue
-        tried += 1
-        r, c = int(rows[i]), int(cols[i])
-        tr, tc = int(ir[r, c]), int(ic[r, c])
-        # Sight line from the target cell centre to just short of the frontier cell.
-        du, dv = c - tc, r - tr
-        length = math.hypot(du, dv)
-        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
-        if not segment_is_clear(
-            blocked, tc + 0.5, tr + 0.5, tc + 0.5 + du * shrink, tr + 0.5 + dv * shrink
-        ):
-            continue
-        x, y = frame.cell_to_world(tr, tc)
+    for tr, tc, k in picked.tolist():
+        x, y = frame.cell_to_world(tr + top, tc + left)
         targets.append(((float(x), float(y)), int(sizes[k])))
-        done_label = k
     targets.sort(key=lambda t: -t[1])
     return targets
 

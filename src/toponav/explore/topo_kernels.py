@@ -7,7 +7,12 @@ the 32 ms steps where the explorer only follows its plan:
 - :func:`expose_kernel`: exposure time of frontier cells in sight, giving up stale ones,
 - :func:`frontier_count_kernel`: frontier cells in a disc (is a goal still worth it?),
 - :func:`segment_blocked_kernel`: does a known obstacle come within a body radius of the
-  segment ahead (has the map changed under the plan?).
+  segment ahead (has the map changed under the plan?),
+
+and the planning kernels, each bit for bit the array code it replaced, only faster on the
+paper's small grids where call overheads dominate: :func:`config_free_fast` (configuration
+space), :func:`frontier_mask_kernel`, :func:`count_in_discs_kernel` (goal nodes),
+:func:`fallback_pick_kernel` (the sight checks of fallback goals).
 
 Image coordinates of :mod:`toponav.frame` throughout (``u`` column-like, ``v`` row-like,
 cells); ``lo`` is the grid's log-odds array, ``echo`` the echo layer.
@@ -22,7 +27,16 @@ from numba import njit
 
 from toponav.raycast import segment_is_clear
 
-__all__ = ["expose_kernel", "frontier_count_kernel", "mark_echoes", "segment_blocked_kernel"]
+__all__ = [
+    "config_free_fast",
+    "count_in_discs_kernel",
+    "expose_kernel",
+    "fallback_pick_kernel",
+    "frontier_count_kernel",
+    "frontier_mask_kernel",
+    "mark_echoes",
+    "segment_blocked_kernel",
+]
 
 
 @njit(cache=True)
@@ -175,3 +189,191 @@ def segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: 
             if eu * eu + ev * ev < limit * limit:
                 return True
     return False
+
+
+def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
+    """``toponav.world.reachability.configuration_free(blocked, radius_cells)``, bit for bit.
+
+    The same footprint (``body_footprint``: a disc, so each of its rows is one centred run of
+    cells), dilated by one numba pass over row-wise distances to the nearest blocked cell
+    instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
+    where the explorer computes it up to three times per decision.
+    """
+    from toponav.world.reachability import body_footprint  # noqa: PLC0415
+
+    footprint = body_footprint(radius_cells)
+    widths = footprint.sum(axis=1).astype(np.int64)
+    rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
+    k = int(rows[-1]) - footprint.shape[0] // 2
+    half = (widths[rows] - 1) // 2
+    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+
+
+@njit(cache=True)
+def _config_free_kernel(blocked, half, k):  # pragma: no cover
+    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
+
+    Outside the raster counts as blocked (the body cannot leave the map).
+    """
+    rows, cols = blocked.shape
+    # hdist[r, c]: distance along the row to the nearest blocked cell or the raster's edge.
+    hdist = np.empty((rows, cols), np.int64)
+    for r in range(rows):
+        last = -1  # the column left of the raster is blocked
+        for c in range(cols):
+            if blocked[r, c]:
+                last = c
+            hdist[r, c] = c - last
+        last = cols
+        for c in range(cols - 1, -1, -1):
+            if blocked[r, c]:
+                last = c
+            hdist[r, c] = min(hdist[r, c], last - c)
+    out = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        if r < k or r >= rows - k:
+            out[r, :] = False  # the footprint reaches outside the raster
+            continue
+        for c in range(cols):
+            ok = True
+            for dr in range(-k, k + 1):
+                if hdist[r + dr, c] <= half[dr + k]:
+                    ok = False
+                    break
+            out[r, c] = ok
+    return out
+
+
+@njit(cache=True)
+def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noqa: PLR0917  # pragma: no cover
+    """The target choice loop of :func:`toponav.explore.graph_nav.fallback_targets`.
+
+    Candidates ``order`` (sorted by piece label, then distance to C-space): for each piece,
+    the first of its ``tries`` nearest cells whose nearest C-space cell ``(ir, ic)`` sees it
+    (the segment from that cell's centre to 0.75 cells short of the frontier cell crosses no
+    ``blocked`` cell). Returns ``(n, 3)`` rows ``(target row, target col, label)``.
+    """
+    out = np.empty((order.shape[0], 3), np.int64)
+    n = 0
+    tried = 0
+    done_label = 0
+    prev = 0
+    for j in range(order.shape[0]):
+        i = order[j]
+        k = lab[i]
+        if k != prev:
+            prev = k
+            tried = 0
+        if k == done_label or tried >= tries:
+            continue
+        tried += 1
+        r = rows[i]
+        c = cols[i]
+        tr = ir[r, c]
+        tc = ic[r, c]
+        du = c - tc
+        dv = r - tr
+        length = math.hypot(du, dv)
+        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
+        if not segment_is_clear(
+            blocked, tc + 0.5, tr + 0.5, tc + 0.5 + du * shrink, tr + 0.5 + dv * shrink
+        ):
+            continue
+        out[n, 0] = tr
+        out[n, 1] = tc
+        out[n, 2] = k
+        n += 1
+        done_label = k
+    return out[:n]
+
+
+@njit(cache=True)
+def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """``mask`` cells at offsets ``(dr, dc)`` (a disc of radius ``< k + 1``) around each point.
+
+    A summed-area table gives the count of the ``(2k + 1)^2`` bounding square first; only
+    points whose square holds a cell pay for the disc.
+    """
+    rows, cols = mask.shape
+    counts = np.zeros(r0.shape[0], np.int64)
+    table = np.zeros((rows + 1, cols + 1), np.int64)
+    for r in range(rows):
+        run = 0
+        for c in range(cols):
+            run += mask[r, c]
+            table[r + 1, c + 1] = table[r, c + 1] + run
+    for i in range(r0.shape[0]):
+        r = r0[i]
+        c = c0[i]
+        top = max(r - k, 0)
+        bottom = min(r + k + 1, rows)
+        left = max(c - k, 0)
+        right = min(c + k + 1, cols)
+        if top >= bottom or left >= right:
+            continue
+        square = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+        if square == 0:
+            continue
+        n = 0
+        for j in range(dr.shape[0]):
+            rr = r + dr[j]
+            cc = c + dc[j]
+            if 0 <= rr < rows and 0 <= cc < cols and mask[rr, cc]:
+                n += 1
+        counts[i] = n
+    return counts
+
+
+@njit(cache=True)
+def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
+    """Frontier cells (:func:`toponav.explore.graph_nav.frontier_mask`) in one pass.
+
+    Unknown, not ignored cells 8-adjacent to a free cell, in 8-connected pieces of at least
+    ``min_piece`` cells (each piece flooded once from its first cell in raster order).
+    """
+    rows, cols = free.shape
+    mask = np.zeros((rows, cols), np.bool_)
+    n = 0
+    for r in range(rows):
+        for c in range(cols):
+            if not unknown[r, c] or ignored[r, c]:
+                continue
+            near = False
+            for a in range(max(r - 1, 0), min(r + 2, rows)):
+                for b in range(max(c - 1, 0), min(c + 2, cols)):
+                    if free[a, b]:
+                        near = True
+            if near:
+                mask[r, c] = True
+                n += 1
+    if min_piece <= 1 or n == 0:
+        return mask
+    seen = np.zeros((rows, cols), np.bool_)
+    stack = np.empty(n, np.int64)
+    piece = np.empty(n, np.int64)
+    for r in range(rows):
+        for c in range(cols):
+            if not mask[r, c] or seen[r, c]:
+                continue
+            seen[r, c] = True
+            stack[0] = r * cols + c
+            top = 1
+            size = 0
+            while top > 0:
+                top -= 1
+                i = stack[top]
+                piece[size] = i
+                size += 1
+                pr = i // cols
+                pc = i - pr * cols
+                for a in range(max(pr - 1, 0), min(pr + 2, rows)):
+                    for b in range(max(pc - 1, 0), min(pc + 2, cols)):
+                        if mask[a, b] and not seen[a, b]:
+                            seen[a, b] = True
+                            stack[top] = a * cols + b
+                            top += 1
+            if size < min_piece:
+                for j in range(size):
+                    i = piece[j]
+                    mask[i // cols, i - (i // cols) * cols] = False
+    return mask

@@ -45,7 +45,6 @@ from toponav.explore.topo_params import TopologicalParams
 from toponav.mapping import OccupancyGrid
 from toponav.robot import RobotSpec
 from toponav.types import Command, Observation, Pose
-from toponav.world.reachability import configuration_free
 
 
 @dataclass
@@ -501,7 +500,7 @@ class TopologicalExplorer:
             # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
             free = free & ~self._echo
             occupied = occupied | self._echo
-        config = configuration_free(~free, radius)
+        config = tk.config_free_fast(~free, radius)
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
         self._graph = topo
@@ -542,7 +541,7 @@ class TopologicalExplorer:
         self._no_join = False
         links: list = []
         for mask_of in (lambda: ~free, lambda: occupied):
-            blocked = ~configuration_free(mask_of(), self._body_radius_cells)
+            blocked = ~tk.config_free_fast(mask_of(), self._body_radius_cells)
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
@@ -568,6 +567,7 @@ class TopologicalExplorer:
             min_cells=p.min_goal_cells,
         )
         grid_joins = 0
+        finder = None
         for k, (txy, count) in enumerate(targets):
             tlinks = gn.join_candidates(
                 txy, ids, xy, ~config, frame, max_candidates=p.join_candidates
@@ -577,7 +577,8 @@ class TopologicalExplorer:
             elif grid_joins < 3:
                 # Behind a door the pruned graph does not reach: join through C-space.
                 grid_joins += 1
-                joined = gn.join_by_grid_path(txy, ids, xy, config, frame)
+                finder = finder or gn.grid_path_finder(config)
+                joined = gn.join_by_grid_path(txy, ids, xy, config, frame, mcp=finder)
                 if joined is not None:
                     extra[("target", k)] = (txy, count, [joined])
         self._events["fallback_goals"] += len(extra)
