@@ -23,6 +23,8 @@ The paper's navigation step, as plain functions on arrays and networkx graphs:
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -30,11 +32,10 @@ import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
-from skimage.graph import MCP_Geometric
 
 from toponav.explore import topo_kernels as tk
 from toponav.frame import GridFrame
-from toponav.raycast import segment_is_clear
+from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
@@ -223,12 +224,14 @@ def join_candidates(
     d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
     order = np.argsort(d, kind="stable")[:max_candidates]
     u0, v0 = (float(a) for a in frame.world_to_image(xy_m[0], xy_m[1]))
+    u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
+    # The kernel itself: ``blocked`` is a boolean raster and the points are finite.
+    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     links = []
-    for i in order.tolist():
+    for k, i in enumerate(order.tolist()):
         if d[i] > max_distance_m:
             break
-        u1, v1 = (float(a) for a in frame.world_to_image(node_xy_m[i, 0], node_xy_m[i, 1]))
-        if segment_is_clear(blocked, u0, v0, u1, v1):
+        if segment_is_clear_kernel(blocked, u0, v0, float(u1[k]), float(v1[k])):
             links.append((node_ids[i], float(d[i])))
     return links
 
@@ -239,19 +242,15 @@ def join_by_grid_path(
     node_xy_m: NDArray[np.float64],
     config_free: NDArray[np.bool_],
     frame: GridFrame,
-    *,
-    mcp: MCP_Geometric | None = None,
 ) -> tuple[object, float, tuple[tuple[float, float], ...]] | None:
     """Join a point to the graph through configuration space when no straight line is clear.
 
     The graph is pruned back from unexplored space (Szabo 3.3), so a frontier just through a
-    door often has no node in straight sight. A minimum-cost grid path (8-connected,
-    ``skimage.graph.MCP_Geometric``) through configuration space reaches the nearest node;
-    it is shortened to straight segments that stay in configuration space ("string
-    pulling", each segment checked by exact traversal).
-
-    ``mcp``: :func:`grid_path_finder` of ``config_free``, to share one between several
-    joins on the same configuration space.
+    door often has no node in straight sight. A shortest 8-connected grid path (steps of 1
+    and sqrt 2 cells; Dijkstra from the point, stopping at the first node cell it settles,
+    :func:`toponav.explore.topo_kernels.grid_join_kernel`) through configuration space
+    reaches the nearest node; it is shortened to straight segments that stay in
+    configuration space ("string pulling", each segment checked by exact traversal).
 
     Returns
     -------
@@ -268,42 +267,21 @@ def join_by_grid_path(
     ok[ok] = config_free[nr[ok], nc[ok]]
     if not ok.any():
         return None
-    if mcp is None:
-        mcp = grid_path_finder(config_free)
-    ends = [(int(r), int(c)) for r, c in zip(nr[ok], nc[ok], strict=True)]
-    # Dijkstra stops at the first node it settles: the cheapest (the old full search to every
-    # node cost a flood of the whole component, ~3 ms; ties between equally far nodes may
-    # now go to another one of them).
-    cumulative, _ = mcp.find_costs([(r0, c0)], ends, find_all_ends=False)
-    costs = np.array([cumulative[e] for e in ends])
-    best = int(np.argmin(costs))
-    if not np.isfinite(costs[best]):
+    # node_at[r, c]: 1 + the index of the first node on that cell, 0 for none.
+    node_at = np.zeros(frame.shape, dtype=np.int64)
+    for i in np.flatnonzero(ok)[::-1].tolist():
+        node_at[nr[i], nc[i]] = i + 1
+    config = np.ascontiguousarray(config_free, dtype=np.bool_)
+    found, corners = tk.grid_join_kernel(config, node_at, r0, c0)
+    if found < 0:
         return None
-    cells = mcp.traceback(ends[best])  # from the point to the node
-    blocked = ~config_free
-    corners = [cells[0]]
-    i = 0
-    while i < len(cells) - 1:
-        j = len(cells) - 1
-        a = corners[-1]
-        while j > i + 1 and not segment_is_clear(
-            blocked, a[1] + 0.5, a[0] + 0.5, cells[j][1] + 0.5, cells[j][0] + 0.5
-        ):
-            j -= 1
-        corners.append(cells[j])
-        i = j
-    pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners]
+    pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners.tolist()]
     pts[0] = (float(xy_m[0]), float(xy_m[1]))
-    node = node_ids[int(np.flatnonzero(ok)[best])]
-    pts[-1] = (float(node_xy_m[node_ids.index(node), 0]), float(node_xy_m[node_ids.index(node), 1]))
+    node = node_ids[found]
+    pts[-1] = (float(node_xy_m[found, 0]), float(node_xy_m[found, 1]))
     length = sum(math.dist(pts[k], pts[k + 1]) for k in range(len(pts) - 1))
     via = tuple(reversed(pts[1:-1]))
     return node, float(length), via
-
-
-def grid_path_finder(config_free: NDArray[np.bool_]) -> MCP_Geometric:
-    """The minimum-cost path finder of :func:`join_by_grid_path` (unit cost in C-space)."""
-    return MCP_Geometric(np.where(config_free, 1.0, -1.0))
 
 
 def fallback_targets(
@@ -337,29 +315,21 @@ def fallback_targets(
     labels, count = ndimage.label(rest, structure=_EIGHT)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
     limit_cells = sense_radius_m / frame.resolution_m
-    # The distance transform only matters within ``limit_cells`` of the frontier left: run it
-    # on that window (a cell's nearest C-space cell within the limit lies inside it).
-    rr, cc = np.nonzero(rest)
-    pad = math.ceil(limit_cells) + 1
-    top, left = max(int(rr.min()) - pad, 0), max(int(cc.min()) - pad, 0)
-    bottom = min(int(rr.max()) + pad + 1, rest.shape[0])
-    right = min(int(cc.max()) + pad + 1, rest.shape[1])
-    window = ~config_free[top:bottom, left:right]
-    if window.all():
-        return []
-    dist, (ir, ic) = ndimage.distance_transform_edt(window, return_indices=True)
-    rows, cols = np.nonzero(rest[top:bottom, left:right] & (dist <= limit_cells))
-    lab = labels[rows + top, cols + left]
-    keep = sizes[lab] >= min_cells
-    rows, cols, lab = rows[keep], cols[keep], lab[keep]
-    order = np.lexsort((dist[rows, cols], lab))
-    # The sight checks of the candidates, nearest first per piece, in one numba pass.
-    picked = tk.fallback_pick_kernel(
-        rows, cols, lab, order, ir, ic, ~free[top:bottom, left:right], tries_per_piece
+    # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
+    # limit (a cell farther than ``limit_cells`` from C-space gets no target).
+    rows, cols = np.nonzero(rest)
+    dist, tr, tc = tk.nearest_cell_kernel(
+        np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
+    lab = labels[rows, cols]
+    keep = (dist <= limit_cells) & (sizes[lab] >= min_cells)
+    rows, cols, lab, dist, tr, tc = (a[keep] for a in (rows, cols, lab, dist, tr, tc))
+    order = np.lexsort((dist, lab))
+    # The sight checks of the candidates, nearest first per piece, in one numba pass.
+    picked = tk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
     targets = []
-    for tr, tc, k in picked.tolist():
-        x, y = frame.cell_to_world(tr + top, tc + left)
+    for row, col, k in picked.tolist():
+        x, y = frame.cell_to_world(row, col)
         targets.append(((float(x), float(y)), int(sizes[k])))
     targets.sort(key=lambda t: -t[1])
     return targets
@@ -403,52 +373,64 @@ def plan_path(
     extra_goals = extra_goals or {}
     if not start_links or not (goals or extra_goals):
         return None
-    work = graph.copy()
-    work.add_node(ROBOT, x=start_xy_m[0], y=start_xy_m[1])
+    # The search graph: ``graph`` plus the robot, the fallback targets and the super goal, as
+    # plain dicts (``adj[u][v] = length``), with each node's neighbours in the order a
+    # ``graph.copy()`` with those edges added would list them (the order A* pushes its ties).
+    adj: dict = {n: {} for n in graph._adj}  # read only, for speed
+    for u, nbrs in graph._adj.items():
+        for v, d in nbrs.items():
+            if v not in adj[u]:
+                adj[u][v] = adj[v][u] = d["length_m"]
+    xy_of = {n: (a["x"], a["y"]) for n, a in graph.nodes(data=True)}
+
+    def link(u: object, v: object, length: float) -> None:
+        adj.setdefault(u, {})[v] = length
+        adj.setdefault(v, {})[u] = length
+
+    xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
+    adj.setdefault(ROBOT, {})
     for node, dist in start_links:
-        work.add_edge(ROBOT, node, length_m=dist)
+        link(ROBOT, node, dist)
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
-        work.add_node(target, x=xy[0], y=xy[1])
-        for link in links:
-            node, dist = link[0], link[1]
-            work.add_edge(target, node, length_m=dist)
-            if len(link) > 2 and link[2]:
-                via_points[(node, target)] = tuple(link[2])
+        xy_of[target] = (xy[0], xy[1])
+        adj.setdefault(target, {})
+        for lk in links:
+            node, dist = lk[0], lk[1]
+            link(target, node, dist)
+            if len(lk) > 2 and lk[2]:
+                via_points[(node, target)] = tuple(lk[2])
     scores = {**goals, **{t: c for t, (_xy, c, _l) in extra_goals.items()}}
     top = max(scores.values())
     goal_xy = []
     for goal, count in scores.items():
-        work.add_edge(goal, SUPER_GOAL, length_m=unknown_bonus_m * (1.0 - count / top))
-        goal_xy.append((work.nodes[goal]["x"], work.nodes[goal]["y"]))
+        link(goal, SUPER_GOAL, unknown_bonus_m * (1.0 - count / top))
+        goal_xy.append(xy_of[goal])
     goal_arr = np.array(goal_xy, dtype=float)
-    cache: dict = {SUPER_GOAL: 0.0}
-
-    def heuristic(node: object, _target: object) -> float:
-        # Euclidean distance to the nearest goal: the super goal lies behind some goal g,
-        # so the true remaining cost is at least |node - g| >= this minimum (admissible).
-        h = cache.get(node)
-        if h is None:
-            attrs = work.nodes[node]
-            h = float(np.min(np.hypot(goal_arr[:, 0] - attrs["x"], goal_arr[:, 1] - attrs["y"])))
-            cache[node] = h
-        return h
-
-    try:
-        nodes = nx.astar_path(work, ROBOT, SUPER_GOAL, heuristic=heuristic, weight="length_m")
-    except nx.NetworkXNoPath:
+    # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
+    # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
+    names = [n for n in adj if n != SUPER_GOAL]
+    pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
+    near = np.min(
+        np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
+        axis=1,
+    )
+    heuristic = dict(zip(names, near.tolist(), strict=True))
+    heuristic[SUPER_GOAL] = 0.0
+    nodes = _astar(adj, ROBOT, SUPER_GOAL, heuristic)
+    if nodes is None:
         return None
     nodes = nodes[1:-1]  # drop the robot and the super goal
     length = 0.0
     prev = ROBOT
     for node in nodes:
-        length += work.edges[prev, node]["length_m"]
+        length += adj[prev][node]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
     for n in nodes:
         waypoints_list.extend(via_points.get((prev, n), ()))
-        waypoints_list.append((float(work.nodes[n]["x"]), float(work.nodes[n]["y"])))
+        waypoints_list.append((float(xy_of[n][0]), float(xy_of[n][1])))
         prev = n
     waypoints = tuple(waypoints_list)
     return PlannedPath(
@@ -458,3 +440,43 @@ def plan_path(
         goal_xy_m=waypoints[-1],
         length_m=float(length),
     )
+
+
+def _astar(adj: dict, source: object, target: object, heuristic: dict) -> list | None:
+    """A* on ``adj[u][v] = length`` (Hart, Nilsson and Raphael 1968).
+
+    The loop of ``networkx.astar_path`` (same queue entries, same tie-break by push order),
+    on plain dicts instead of a copied networkx graph; ``None`` when ``target`` is
+    unreachable.
+    """
+    c = itertools.count()
+    queue = [(0.0, next(c), source, 0.0, None)]
+    enqueued: dict = {}
+    explored: dict = {}
+    while queue:
+        _, _, cur, dist, parent = heapq.heappop(queue)
+        if cur == target:
+            path = [cur]
+            node = parent
+            while node is not None:
+                path.append(node)
+                node = explored[node]
+            path.reverse()
+            return path
+        if cur in explored:
+            if explored[cur] is None:
+                continue
+            if enqueued[cur][0] < dist:
+                continue
+        explored[cur] = parent
+        for nbr, cost in adj[cur].items():
+            ncost = dist + cost
+            if nbr in enqueued:
+                if enqueued[nbr][0] <= ncost:
+                    continue
+                h = enqueued[nbr][1]
+            else:
+                h = heuristic[nbr]
+            enqueued[nbr] = (ncost, h)
+            heapq.heappush(queue, (ncost + h, next(c), nbr, ncost, cur))
+    return None

@@ -20,6 +20,7 @@ cells); ``lo`` is the grid's log-odds array, ``echo`` the echo layer.
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
@@ -34,7 +35,9 @@ __all__ = [
     "fallback_pick_kernel",
     "frontier_count_kernel",
     "frontier_mask_kernel",
+    "grid_join_kernel",
     "mark_echoes",
+    "nearest_cell_kernel",
     "segment_blocked_kernel",
 ]
 
@@ -269,8 +272,8 @@ def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noq
         tried += 1
         r = rows[i]
         c = cols[i]
-        tr = ir[r, c]
-        tc = ic[r, c]
+        tr = ir[i]
+        tc = ic[i]
         du = c - tc
         dv = r - tr
         length = math.hypot(du, dv)
@@ -377,3 +380,118 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
                     i = piece[j]
                     mask[i // cols, i - (i // cols) * cols] = False
     return mask
+
+
+@njit(cache=True)
+def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
+    """Shortest 8-connected path in ``config`` from ``(r0, c0)`` to the nearest node cell.
+
+    Dijkstra (steps of 1 and sqrt 2 cells, ties to the smaller flat index) stops at the
+    first cell with ``node_at > 0``; the cell path is then pulled taut: from each corner, the
+    farthest later path cell in straight sight (exact traversal of ``~config``) is the next.
+    Returns ``(node index or -1, corners (K, 2) [row, col] from the point to the node)``.
+    """
+    rows, cols = config.shape
+    n = rows * cols
+    dist = np.full(n, np.inf)
+    prev = np.full(n, -1, np.int64)
+    done = np.zeros(n, np.bool_)
+    start = r0 * cols + c0
+    dist[start] = 0.0
+    heap = [(0.0, start)]
+    goal = -1
+    diag = math.sqrt(2.0)
+    while len(heap) > 0:
+        d, i = heapq.heappop(heap)
+        if done[i]:
+            continue
+        done[i] = True
+        r = i // cols
+        c = i - r * cols
+        if node_at[r, c] > 0:
+            goal = i
+            break
+        for a in range(max(r - 1, 0), min(r + 2, rows)):
+            for b in range(max(c - 1, 0), min(c + 2, cols)):
+                j = a * cols + b
+                if j == i or done[j] or not config[a, b]:
+                    continue
+                nd = d + (diag if a != r and b != c else 1.0)
+                if nd < dist[j]:
+                    dist[j] = nd
+                    prev[j] = i
+                    heapq.heappush(heap, (nd, j))
+    if goal < 0:
+        return -1, np.zeros((0, 2), np.int64)
+    count = 0
+    j = goal
+    while j >= 0:
+        count += 1
+        j = prev[j]
+    cells = np.empty((count, 2), np.int64)
+    j = goal
+    for k in range(count - 1, -1, -1):  # from the point to the node
+        cells[k, 0] = j // cols
+        cells[k, 1] = j - (j // cols) * cols
+        j = prev[j]
+    blocked = ~config
+    corners = np.empty((count, 2), np.int64)
+    corners[0] = cells[0]
+    m = 1
+    i = 0
+    while i < count - 1:
+        j = count - 1
+        ar = corners[m - 1, 0]
+        ac = corners[m - 1, 1]
+        while j > i + 1 and not segment_is_clear(
+            blocked, ac + 0.5, ar + 0.5, cells[j, 1] + 0.5, cells[j, 0] + 0.5
+        ):
+            j -= 1
+        corners[m] = cells[j]
+        m += 1
+        i = j
+    return node_at[goal // cols, goal - (goal // cols) * cols] - 1, corners[:m]
+
+
+@njit(cache=True)
+def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
+    """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
+
+    Square rings of growing Chebyshev radius ``k`` (every cell of ring ``k`` is at least
+    ``k`` away), until ``k`` exceeds the best distance or ``limit``; ties go to the smaller
+    column, then the smaller row: the cell ``scipy.ndimage.distance_transform_edt`` returns
+    (checked on random masks), so fallback targets stay those of the distance transform.
+    Returns ``(distance, row, col)`` arrays; ``inf, -1, -1`` where no cell lies within
+    Chebyshev distance ``limit`` (a result may still be farther than ``limit``: callers
+    filter on the distance).
+    """
+    rows, cols = mask.shape
+    nq = rows_q.shape[0]
+    out_d = np.full(nq, np.inf)
+    out_r = np.full(nq, -1, np.int64)
+    out_c = np.full(nq, -1, np.int64)
+    for q in range(nq):
+        r0 = rows_q[q]
+        c0 = cols_q[q]
+        best2 = np.inf
+        k = 0
+        while k <= limit and k * k <= best2:
+            for dr in range(-k, k + 1):
+                r = r0 + dr
+                if r < 0 or r >= rows:
+                    continue
+                step = 1 if dr in (-k, k) else max(2 * k, 1)
+                for dc in range(-k, k + 1, step):
+                    c = c0 + dc
+                    if 0 <= c < cols and mask[r, c]:
+                        d2 = dr * dr + dc * dc
+                        if d2 < best2 or (
+                            d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
+                        ):
+                            best2 = d2
+                            out_r[q] = r
+                            out_c[q] = c
+            k += 1
+        if best2 < np.inf:
+            out_d[q] = math.sqrt(best2)
+    return out_d, out_r, out_c

@@ -119,20 +119,19 @@ class TopologicalExplorer:
             self._setup(grid)
         t = obs.t_s
         pose = obs.pose
-        ox, oy = self._frame.origin_xy_m
-        res = self._frame.resolution_m
         geom = self._geometry
+        u, v = self._uv(pose.x_m, pose.y_m)
         tk.mark_echoes(
             self._echo,
             obs.ranges_m,
             geom.cos_a,
             geom.sin_a,
             pose.theta_rad,
-            (pose.x_m - ox) / res,
-            self._frame.rows - (pose.y_m - oy) / res,
+            u,
+            v,
             self._body_radius_cells,
-            res,
-            min(geom.range_m, self.params.echo_mark_range_m),
+            self._res_m,
+            self._echo_range_m,
         )
         if t >= self._next_sample_s:
             self._sample_growth(grid, obs)
@@ -208,6 +207,10 @@ class TopologicalExplorer:
         robot, p = self._robot, self.params
         self._frame = grid.frame
         res = grid.frame.resolution_m
+        self._res_m = res
+        self._origin_xy_m = (float(grid.frame.origin_xy_m[0]), float(grid.frame.origin_xy_m[1]))
+        self._rows = grid.frame.rows
+        self._echo_range_m = min(self._geometry.range_m, p.echo_mark_range_m)
         sense_m = robot.sonar.range_m + robot.body_radius_m
         self._sense_m = sense_m
         self._goal_radius_m = p.goal_radius_m or p.goal_radius_fraction * sense_m
@@ -225,6 +228,11 @@ class TopologicalExplorer:
         self._echo = np.zeros(grid.shape, dtype=bool)
         self._visits = np.zeros(grid.shape, dtype=np.int16)
         self._goal_dr, self._goal_dc = gn.disc_offsets(self._goal_radius_m / res)
+
+    def _uv(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """``frame.world_to_image`` of one point, the same floats without the array calls."""
+        ox, oy = self._origin_xy_m
+        return (x_m - ox) / self._res_m, self._rows - (y_m - oy) / self._res_m
 
     def _sample_growth(self, grid: OccupancyGrid, obs: Observation) -> None:
         t = obs.t_s
@@ -252,8 +260,11 @@ class TopologicalExplorer:
         if t - self._phase_start_s < window or not self._samples:
             return False
         t_now, k_now = self._samples[-1]
-        past = [k for (ts, k) in self._samples if ts <= t_now - window]
-        return bool(past) and k_now - past[-1] < self._growth_min
+        # The latest sample a whole window old (samples are in time order).
+        for ts, k in reversed(self._samples):
+            if ts <= t_now - window:
+                return k_now - k < self._growth_min
+        return False
 
     def _to_normal(self, t: float) -> None:
         self._mode = "normal"
@@ -354,7 +365,7 @@ class TopologicalExplorer:
         return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
 
     def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
-        u, v = (float(a) for a in grid.frame.world_to_image(*xy_m))
+        u, v = self._uv(*xy_m)
         return int(
             tk.frontier_count_kernel(
                 grid.log_odds,
@@ -378,10 +389,9 @@ class TopologicalExplorer:
         """
         if plan.index >= len(plan.path.waypoints_xy_m):
             return True
-        frame = grid.frame
         x1, y1 = plan.path.waypoints_xy_m[plan.index]
-        u0, v0 = (float(a) for a in frame.world_to_image(obs.pose.x_m, obs.pose.y_m))
-        u1, v1 = (float(a) for a in frame.world_to_image(x1, y1))
+        u0, v0 = self._uv(obs.pose.x_m, obs.pose.y_m)
+        u1, v1 = self._uv(x1, y1)
         length = math.hypot(u1 - u0, v1 - v0)
         skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
         return not tk.segment_blocked_kernel(
@@ -422,8 +432,7 @@ class TopologicalExplorer:
         "In sight": the straight line from the robot runs through known free cells that never
         echoed, so a cell seen through a wall the grid cleared by mistake gets no exposure.
         """
-        frame = grid.frame
-        u, v = (float(a) for a in frame.world_to_image(x_m, y_m))
+        u, v = self._uv(x_m, y_m)
         self._n_given_up += tk.expose_kernel(
             grid.log_odds,
             self._echo,
@@ -567,7 +576,6 @@ class TopologicalExplorer:
             min_cells=p.min_goal_cells,
         )
         grid_joins = 0
-        finder = None
         for k, (txy, count) in enumerate(targets):
             tlinks = gn.join_candidates(
                 txy, ids, xy, ~config, frame, max_candidates=p.join_candidates
@@ -577,8 +585,7 @@ class TopologicalExplorer:
             elif grid_joins < 3:
                 # Behind a door the pruned graph does not reach: join through C-space.
                 grid_joins += 1
-                finder = finder or gn.grid_path_finder(config)
-                joined = gn.join_by_grid_path(txy, ids, xy, config, frame, mcp=finder)
+                joined = gn.join_by_grid_path(txy, ids, xy, config, frame)
                 if joined is not None:
                     extra[("target", k)] = (txy, count, [joined])
         self._events["fallback_goals"] += len(extra)
