@@ -86,11 +86,26 @@ def test_is_an_explorer_and_registered():
         ("clearance_margin_m", -0.01),
         ("min_goal_cells", 0),
         ("goal_radius_fraction", 1.5),
+        ("early_stall_s", 5.0),  # longer than the 4 s window
+        ("early_stall_fraction", 0.0),
     ],
 )
 def test_bad_parameters_name_themselves(name, value):
     with pytest.raises(InvalidParameterError, match=name):
         TopologicalParams(**{name: value})
+
+
+@pytest.mark.parametrize(
+    ("early_s", "growth", "stalled"),
+    [(None, 0, False), (1.0, 0, True), (1.0, 500, False), (2.0, 0, False)],
+)
+def test_early_stall_judges_a_young_phase_on_its_growth_rate(early_s, growth, stalled):
+    explorer = TopologicalExplorer(early_stall_s=early_s)
+    explorer.reset(ROBOT)
+    explorer._growth_min = 400  # cells per 4 s window: 100 per second
+    explorer._phase_start_s = 10.0
+    explorer._samples = [(10.0 + 0.25 * i, 1000 + growth * i // 6) for i in range(7)]  # 1.5 s
+    assert explorer._stalled(11.5) is stalled
 
 
 def test_nested_parameters_accept_mappings():

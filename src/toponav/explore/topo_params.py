@@ -29,6 +29,17 @@ class TopologicalParams:
         See ``growth_min_cells``.
     growth_sample_s : float
         How often the explored area is sampled (seconds).
+    early_stall_s : float or None
+        When set, a normal-move stretch shorter than the window already counts as stalled
+        once it has run this long (seconds) and grew less than ``early_stall_fraction``
+        times ``growth_min_cells`` per window *pro rata* since it began: a stretch that
+        reveals almost nothing after an arrival does not have to wait for the whole window.
+        ``None`` (the default): only the window. Off because it is not safe yet: with 1-2 s
+        (fraction 0.1-1) office and aaai got 6-12 % faster, but maze runs ended
+        ``complete`` at coverage 0.72 (more arrivals, so more goals given up after
+        ``max_goal_visits``, behind walls the grid shows where the maze has openings).
+    early_stall_fraction : float
+        See ``early_stall_s``.
     clearance_margin_m : float
         Added to the body radius when shrinking known free space into configuration space.
     goal_radius_m : float or None
@@ -81,6 +92,8 @@ class TopologicalParams:
     growth_min_cells: int | None = None
     growth_min_fraction: float = 0.25
     growth_sample_s: float = 0.25
+    early_stall_s: float | None = None
+    early_stall_fraction: float = 1.0
     clearance_margin_m: float = 0.003
     goal_radius_m: float | None = None
     goal_radius_fraction: float = 0.85
@@ -116,6 +129,7 @@ class TopologicalParams:
             "goal_radius_fraction",
             "give_up_radius_fraction",
             "fallback_radius_fraction",
+            "early_stall_fraction",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 < value <= 1):
@@ -139,6 +153,13 @@ class TopologicalParams:
         ):
             raise InvalidParameterError(
                 f"growth_min_cells must be None or an int >= 0, got {self.growth_min_cells!r}"
+            )
+        if self.early_stall_s is not None and not (
+            isinstance(self.early_stall_s, int | float)
+            and 0 < self.early_stall_s <= self.growth_window_s
+        ):
+            raise InvalidParameterError(
+                f"early_stall_s must be None or in (0, growth_window_s], got {self.early_stall_s!r}"
             )
         if self.goal_radius_m is not None and not self.goal_radius_m > 0:
             raise InvalidParameterError(f"goal_radius_m must be > 0, got {self.goal_radius_m!r}")

@@ -255,9 +255,25 @@ class TopologicalExplorer:
             self._best_known = progress
 
     def _stalled(self, t: float) -> bool:
-        """Normal move has run a whole window and the explored area grew too little."""
+        """Normal move has run a whole window and the explored area grew too little.
+
+        With ``early_stall_s``, a phase younger than the window is judged on the growth
+        since it began, against ``early_stall_fraction`` of the same rate.
+        """
         window = self.params.growth_window_s
-        if t - self._phase_start_s < window or not self._samples:
+        if not self._samples:
+            return False
+        elapsed = t - self._phase_start_s
+        if elapsed < window:
+            early = self.params.early_stall_s
+            if early is None or elapsed < early:
+                return False
+            t_now, k_now = self._samples[-1]
+            for ts, k in self._samples:
+                if ts >= self._phase_start_s:
+                    span = t_now - ts
+                    rate = self.params.early_stall_fraction * self._growth_min / window
+                    return span >= early - 1e-9 and k_now - k < rate * span
             return False
         t_now, k_now = self._samples[-1]
         # The latest sample a whole window old (samples are in time order).
