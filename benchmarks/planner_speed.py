@@ -142,11 +142,14 @@ BENCHES: dict[str, Callable[[str, OccupancyGrid, int], dict[str, Any]]] = {
 }
 
 
-def whole_run_rtf(arena: str) -> tuple[float, float]:
+def whole_run_rtf(arena: str) -> tuple[float, float, float, float]:
     """Simulated / wall seconds of one topological exploration (seed 0), on one core.
 
     First through ``run_episode`` (the harness also judges coverage against the ground truth
-    every 0.5 s), then the bare loop of simulator step, grid update and explorer decision.
+    every 0.5 s), then the bare loop of simulator step, grid update and explorer decision;
+    also the factor of that loop without the explorer's share (the simulator and grid alone:
+    the ceiling the explorer's cost is taken from), and the explorer's planning share of its
+    ``decide`` time.
     """
     from toponav.explore.topological import TopologicalExplorer  # noqa: PLC0415
     from toponav.simulator import Simulator  # noqa: PLC0415
@@ -162,10 +165,16 @@ def whole_run_rtf(arena: str) -> tuple[float, float]:
     obs = sim.reset(seed=0, start=start)
     grid.update(obs.pose, obs.ranges_m)
     explorer.reset(ROBOT)
+    deciding = 0.0
     while not explorer.status.done and obs.t_s < 3600.0:
-        obs = sim.step(explorer.decide(grid, obs))
+        t1 = time.perf_counter()
+        command = explorer.decide(grid, obs)
+        deciding += time.perf_counter() - t1
+        obs = sim.step(command)
         grid.update(obs.pose, obs.ranges_m)
-    return result.real_time_factor, obs.t_s / (time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    planning = explorer.stats.planning_wall_s
+    return result.real_time_factor, obs.t_s / wall, obs.t_s / (wall - deciding), planning / deciding
 
 
 def main() -> None:
@@ -211,11 +220,12 @@ def main() -> None:
     )
     if not args.no_runs:
         for arena in args.arenas.split(","):
-            harness, bare = whole_run_rtf(arena)
+            harness, bare, ceiling, planning = whole_run_rtf(arena)
             print(
                 f"topological whole run, {arena}: {harness:.0f}x real time through run_episode, "
                 f"{bare:.0f}x for simulator + grid + explorer alone (target >= 1000x: "
-                f"{'met' if bare >= 1000 else 'MISSED'})"
+                f"{'met' if bare >= 1000 else 'MISSED'}); simulator + grid without the "
+                f"explorer {ceiling:.0f}x; graph planning {planning:.0%} of the explorer's time"
             )
 
 
