@@ -208,3 +208,26 @@ def test_goal_nodes_need_enough_frontier_nearby():
     goals = gn.goal_node_scores(g, frontier, FRAME, radius_m=0.35, min_cells=3)
     assert goals == {0: 3}
     assert gn.goal_node_scores(g, frontier, FRAME, radius_m=0.35, min_cells=4) == {}
+
+
+def test_shortcut_path_skips_waypoints_in_sight_and_keeps_corners():
+    blocked = np.zeros(FRAME.shape, dtype=bool)
+    blocked[5:20, 10] = True  # a wall from the bottom; the way round is over its top
+    cell = FRAME.cell_to_world
+    start = tuple(float(a) for a in cell(15, 5))
+    corner = tuple(float(a) for a in cell(2, 10))
+    goal = tuple(float(a) for a in cell(15, 20))
+    # A zig-zag of waypoints: two before the corner, two after it.
+    waypoints = (
+        tuple(float(a) for a in cell(10, 4)),
+        tuple(float(a) for a in cell(5, 7)),
+        corner,
+        tuple(float(a) for a in cell(6, 15)),
+        goal,
+    )
+    path = gn.PlannedPath(waypoints, (1, 2, 3, 4, 5), 5, goal, 9.9)
+    short = gn.shortcut_path(path, start, blocked, FRAME)
+    assert short.waypoints_xy_m == (corner, goal)  # the corner is needed, the rest is not
+    assert short.goal == 5
+    assert short.goal_xy_m == goal
+    assert short.length_m == pytest.approx(math.dist(start, corner) + math.dist(corner, goal))

@@ -442,6 +442,36 @@ def plan_path(
     )
 
 
+def shortcut_path(
+    path: PlannedPath, start_xy_m: tuple[float, float], blocked: NDArray[np.bool_], frame: GridFrame
+) -> PlannedPath:
+    """``path`` with the waypoints dropped that a straight clear line can skip.
+
+    Greedy string pulling: from the robot (then from each kept waypoint), the farthest later
+    waypoint in straight sight through unblocked cells is the next one; the goal stays last.
+    """
+    pts = [start_xy_m, *path.waypoints_xy_m]
+    uv = [tuple(float(a) for a in frame.world_to_image(x, y)) for x, y in pts]
+    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
+    kept = []
+    i = 0
+    while i < len(pts) - 1:
+        j = len(pts) - 1
+        while j > i + 1 and not segment_is_clear_kernel(blocked, *uv[i], *uv[j]):
+            j -= 1
+        kept.append(pts[j])
+        i = j
+    return PlannedPath(
+        waypoints_xy_m=tuple(kept),
+        nodes=path.nodes,
+        goal=path.goal,
+        goal_xy_m=path.goal_xy_m,
+        length_m=float(
+            sum(math.dist(a, b) for a, b in zip([start_xy_m, *kept[:-1]], kept, strict=True))
+        ),
+    )
+
+
 def _astar(adj: dict, source: object, target: object, heuristic: dict) -> list | None:
     """A* on ``adj[u][v] = length`` (Hart, Nilsson and Raphael 1968).
 

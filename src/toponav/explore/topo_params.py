@@ -86,6 +86,12 @@ class TopologicalParams:
         Normal move (avoidance distances and gains).
     graph_options : tuple of (str, value)
         Extra keyword arguments for :func:`toponav.topology.build_graph`.
+    shortcut_waypoints : bool
+        Drop the waypoints of a planned path that a straight line through the (cautious)
+        configuration space can skip (:func:`toponav.explore.graph_nav.shortcut_path`).
+        Off by default: it made radial maze 21 %, office 7 % and aaai 4 % faster (seeds
+        0-4), but one maze run ended ``complete`` at coverage 0.73 (the failure mode of
+        ``early_stall_s``).
     """
 
     growth_window_s: float = 4.0
@@ -112,6 +118,7 @@ class TopologicalParams:
     follow: FollowParams = field(default_factory=FollowParams)
     normal: NormalMoveParams = field(default_factory=NormalMoveParams)
     graph_options: tuple[tuple[str, Any], ...] = ()
+    shortcut_waypoints: bool = False
 
     def __post_init__(self) -> None:
         for name in (

@@ -608,9 +608,12 @@ class TopologicalExplorer:
         if not links:
             self._no_join = bool(goals or extra)
             return None
-        return gn.plan_path(
+        path = gn.plan_path(
             graph, links, robot_xy, goals, extra_goals=extra, unknown_bonus_m=p.unknown_bonus_m
         )
+        if path is not None and p.shortcut_waypoints:
+            path = gn.shortcut_path(path, robot_xy, ~config, frame)
+        return path
 
 
 def _jsonable(value: Any) -> Any:
