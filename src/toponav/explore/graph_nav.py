@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from toponav.explore import topo_kernels as tk
+from toponav.explore import plan_kernels as pk
 from toponav.frame import GridFrame
 from toponav.raycast import segment_is_clear_kernel
 
@@ -125,7 +125,7 @@ def frontier_mask(
     if ignored is None:
         ignored = np.zeros(free.shape, dtype=np.bool_)
     # One numba pass (mark, then flood each 8-connected piece to drop the small ones).
-    return tk.frontier_mask_kernel(
+    return pk.frontier_mask_kernel(
         np.ascontiguousarray(free, dtype=np.bool_),
         np.ascontiguousarray(unknown, dtype=np.bool_),
         np.ascontiguousarray(ignored, dtype=np.bool_),
@@ -146,7 +146,7 @@ def count_in_discs(
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    One numba pass (:func:`toponav.explore.topo_kernels.count_in_discs_kernel`): a
+    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a
     summed-area table gives the count of the bounding square in O(1); only points whose
     square holds any cell pay for the exact disc.
     """
@@ -154,7 +154,7 @@ def count_in_discs(
         return np.zeros(0, dtype=np.int64)
     dr, dc = disc_offsets(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
-    return tk.count_in_discs_kernel(
+    return pk.count_in_discs_kernel(
         np.ascontiguousarray(mask, dtype=np.bool_),
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
@@ -248,7 +248,7 @@ def join_by_grid_path(
     The graph is pruned back from unexplored space (Szabo 3.3), so a frontier just through a
     door often has no node in straight sight. A shortest 8-connected grid path (steps of 1
     and sqrt 2 cells; Dijkstra from the point, stopping at the first node cell it settles,
-    :func:`toponav.explore.topo_kernels.grid_join_kernel`) through configuration space
+    :func:`toponav.explore.plan_kernels.grid_join_kernel`) through configuration space
     reaches the nearest node; it is shortened to straight segments that stay in
     configuration space ("string pulling", each segment checked by exact traversal).
 
@@ -272,7 +272,7 @@ def join_by_grid_path(
     for i in np.flatnonzero(ok)[::-1].tolist():
         node_at[nr[i], nc[i]] = i + 1
     config = np.ascontiguousarray(config_free, dtype=np.bool_)
-    found, corners = tk.grid_join_kernel(config, node_at, r0, c0)
+    found, corners = pk.grid_join_kernel(config, node_at, r0, c0)
     if found < 0:
         return None
     pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners.tolist()]
@@ -318,7 +318,7 @@ def fallback_targets(
     # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).
     rows, cols = np.nonzero(rest)
-    dist, tr, tc = tk.nearest_cell_kernel(
+    dist, tr, tc = pk.nearest_cell_kernel(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
     lab = labels[rows, cols]
@@ -326,7 +326,7 @@ def fallback_targets(
     rows, cols, lab, dist, tr, tc = (a[keep] for a in (rows, cols, lab, dist, tr, tc))
     order = np.lexsort((dist, lab))
     # The sight checks of the candidates, nearest first per piece, in one numba pass.
-    picked = tk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
+    picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
     targets = []
     for row, col, k in picked.tolist():
         x, y = frame.cell_to_world(row, col)

@@ -37,6 +37,7 @@ import numpy as np
 
 from toponav.errors import InvalidParameterError
 from toponav.explore import graph_nav as gn
+from toponav.explore import plan_kernels as pk
 from toponav.explore import topo_kernels as tk
 from toponav.explore.base import ExplorerStats, ExplorerStatus
 from toponav.explore.behaviours import sonar_geometry
@@ -525,7 +526,7 @@ class TopologicalExplorer:
             # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
             free = free & ~self._echo
             occupied = occupied | self._echo
-        config = tk.config_free_fast(~free, radius)
+        config = pk.config_free_fast(~free, radius)
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
         self._graph = topo
@@ -566,7 +567,7 @@ class TopologicalExplorer:
         self._no_join = False
         links: list = []
         for mask_of in (lambda: ~free, lambda: occupied):
-            blocked = ~tk.config_free_fast(mask_of(), self._body_radius_cells)
+            blocked = ~pk.config_free_fast(mask_of(), self._body_radius_cells)
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(

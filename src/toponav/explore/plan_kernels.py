@@ -1,0 +1,335 @@
+"""Planning kernels of the topological explorer (numba, plain arrays; Szabo 3.4).
+
+One call each per graph decision, each bit for bit the array code it replaced (scipy /
+skimage / networkx on the whole grid), only faster on the paper's small grids, where call
+overheads dominate:
+
+- :func:`config_free_fast`: configuration space (the body footprint's dilation),
+- :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
+- :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
+- :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
+  C-space cell of each frontier cell, sight checks),
+- :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+from numba import njit
+
+from toponav.raycast import segment_is_clear
+
+__all__ = [
+    "config_free_fast",
+    "count_in_discs_kernel",
+    "fallback_pick_kernel",
+    "frontier_mask_kernel",
+    "grid_join_kernel",
+    "nearest_cell_kernel",
+]
+
+
+def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
+    """``toponav.world.reachability.configuration_free(blocked, radius_cells)``, bit for bit.
+
+    The same footprint (``body_footprint``: a disc, so each of its rows is one centred run of
+    cells), dilated by one numba pass over row-wise distances to the nearest blocked cell
+    instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
+    where the explorer computes it up to three times per decision.
+    """
+    from toponav.world.reachability import body_footprint  # noqa: PLC0415
+
+    footprint = body_footprint(radius_cells)
+    widths = footprint.sum(axis=1).astype(np.int64)
+    rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
+    k = int(rows[-1]) - footprint.shape[0] // 2
+    half = (widths[rows] - 1) // 2
+    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+
+
+@njit(cache=True)
+def _config_free_kernel(blocked, half, k):  # pragma: no cover
+    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
+
+    Outside the raster counts as blocked (the body cannot leave the map).
+    """
+    rows, cols = blocked.shape
+    # hdist[r, c]: distance along the row to the nearest blocked cell or the raster's edge.
+    hdist = np.empty((rows, cols), np.int64)
+    for r in range(rows):
+        last = -1  # the column left of the raster is blocked
+        for c in range(cols):
+            if blocked[r, c]:
+                last = c
+            hdist[r, c] = c - last
+        last = cols
+        for c in range(cols - 1, -1, -1):
+            if blocked[r, c]:
+                last = c
+            hdist[r, c] = min(hdist[r, c], last - c)
+    out = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        if r < k or r >= rows - k:
+            out[r, :] = False  # the footprint reaches outside the raster
+            continue
+        for c in range(cols):
+            ok = True
+            for dr in range(-k, k + 1):
+                if hdist[r + dr, c] <= half[dr + k]:
+                    ok = False
+                    break
+            out[r, c] = ok
+    return out
+
+
+@njit(cache=True)
+def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noqa: PLR0917  # pragma: no cover
+    """The target choice loop of :func:`toponav.explore.graph_nav.fallback_targets`.
+
+    Candidates ``order`` (sorted by piece label, then distance to C-space): for each piece,
+    the first of its ``tries`` nearest cells whose nearest C-space cell ``(ir, ic)`` sees it
+    (the segment from that cell's centre to 0.75 cells short of the frontier cell crosses no
+    ``blocked`` cell). Returns ``(n, 3)`` rows ``(target row, target col, label)``.
+    """
+    out = np.empty((order.shape[0], 3), np.int64)
+    n = 0
+    tried = 0
+    done_label = 0
+    prev = 0
+    for j in range(order.shape[0]):
+        i = order[j]
+        k = lab[i]
+        if k != prev:
+            prev = k
+            tried = 0
+        if k == done_label or tried >= tries:
+            continue
+        tried += 1
+        r = rows[i]
+        c = cols[i]
+        tr = ir[i]
+        tc = ic[i]
+        du = c - tc
+        dv = r - tr
+        length = math.hypot(du, dv)
+        shrink = max(length - 0.75, 0.0) / length if length > 0 else 0.0
+        if not segment_is_clear(
+            blocked, tc + 0.5, tr + 0.5, tc + 0.5 + du * shrink, tr + 0.5 + dv * shrink
+        ):
+            continue
+        out[n, 0] = tr
+        out[n, 1] = tc
+        out[n, 2] = k
+        n += 1
+        done_label = k
+    return out[:n]
+
+
+@njit(cache=True)
+def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """``mask`` cells at offsets ``(dr, dc)`` (a disc of radius ``< k + 1``) around each point.
+
+    A summed-area table gives the count of the ``(2k + 1)^2`` bounding square first; only
+    points whose square holds a cell pay for the disc.
+    """
+    rows, cols = mask.shape
+    counts = np.zeros(r0.shape[0], np.int64)
+    table = np.zeros((rows + 1, cols + 1), np.int64)
+    for r in range(rows):
+        run = 0
+        for c in range(cols):
+            run += mask[r, c]
+            table[r + 1, c + 1] = table[r, c + 1] + run
+    for i in range(r0.shape[0]):
+        r = r0[i]
+        c = c0[i]
+        top = max(r - k, 0)
+        bottom = min(r + k + 1, rows)
+        left = max(c - k, 0)
+        right = min(c + k + 1, cols)
+        if top >= bottom or left >= right:
+            continue
+        square = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+        if square == 0:
+            continue
+        n = 0
+        for j in range(dr.shape[0]):
+            rr = r + dr[j]
+            cc = c + dc[j]
+            if 0 <= rr < rows and 0 <= cc < cols and mask[rr, cc]:
+                n += 1
+        counts[i] = n
+    return counts
+
+
+@njit(cache=True)
+def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
+    """Frontier cells (:func:`toponav.explore.graph_nav.frontier_mask`) in one pass.
+
+    Unknown, not ignored cells 8-adjacent to a free cell, in 8-connected pieces of at least
+    ``min_piece`` cells (each piece flooded once from its first cell in raster order).
+    """
+    rows, cols = free.shape
+    mask = np.zeros((rows, cols), np.bool_)
+    n = 0
+    for r in range(rows):
+        for c in range(cols):
+            if not unknown[r, c] or ignored[r, c]:
+                continue
+            near = False
+            for a in range(max(r - 1, 0), min(r + 2, rows)):
+                for b in range(max(c - 1, 0), min(c + 2, cols)):
+                    if free[a, b]:
+                        near = True
+            if near:
+                mask[r, c] = True
+                n += 1
+    if min_piece <= 1 or n == 0:
+        return mask
+    seen = np.zeros((rows, cols), np.bool_)
+    stack = np.empty(n, np.int64)
+    piece = np.empty(n, np.int64)
+    for r in range(rows):
+        for c in range(cols):
+            if not mask[r, c] or seen[r, c]:
+                continue
+            seen[r, c] = True
+            stack[0] = r * cols + c
+            top = 1
+            size = 0
+            while top > 0:
+                top -= 1
+                i = stack[top]
+                piece[size] = i
+                size += 1
+                pr = i // cols
+                pc = i - pr * cols
+                for a in range(max(pr - 1, 0), min(pr + 2, rows)):
+                    for b in range(max(pc - 1, 0), min(pc + 2, cols)):
+                        if mask[a, b] and not seen[a, b]:
+                            seen[a, b] = True
+                            stack[top] = a * cols + b
+                            top += 1
+            if size < min_piece:
+                for j in range(size):
+                    i = piece[j]
+                    mask[i // cols, i - (i // cols) * cols] = False
+    return mask
+
+
+@njit(cache=True)
+def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
+    """Shortest 8-connected path in ``config`` from ``(r0, c0)`` to the nearest node cell.
+
+    Dijkstra (steps of 1 and sqrt 2 cells, ties to the smaller flat index) stops at the
+    first cell with ``node_at > 0``; the cell path is then pulled taut: from each corner, the
+    farthest later path cell in straight sight (exact traversal of ``~config``) is the next.
+    Returns ``(node index or -1, corners (K, 2) [row, col] from the point to the node)``.
+    """
+    rows, cols = config.shape
+    n = rows * cols
+    dist = np.full(n, np.inf)
+    prev = np.full(n, -1, np.int64)
+    done = np.zeros(n, np.bool_)
+    start = r0 * cols + c0
+    dist[start] = 0.0
+    heap = [(0.0, start)]
+    goal = -1
+    diag = math.sqrt(2.0)
+    while len(heap) > 0:
+        d, i = heapq.heappop(heap)
+        if done[i]:
+            continue
+        done[i] = True
+        r = i // cols
+        c = i - r * cols
+        if node_at[r, c] > 0:
+            goal = i
+            break
+        for a in range(max(r - 1, 0), min(r + 2, rows)):
+            for b in range(max(c - 1, 0), min(c + 2, cols)):
+                j = a * cols + b
+                if j == i or done[j] or not config[a, b]:
+                    continue
+                nd = d + (diag if a != r and b != c else 1.0)
+                if nd < dist[j]:
+                    dist[j] = nd
+                    prev[j] = i
+                    heapq.heappush(heap, (nd, j))
+    if goal < 0:
+        return -1, np.zeros((0, 2), np.int64)
+    count = 0
+    j = goal
+    while j >= 0:
+        count += 1
+        j = prev[j]
+    cells = np.empty((count, 2), np.int64)
+    j = goal
+    for k in range(count - 1, -1, -1):  # from the point to the node
+        cells[k, 0] = j // cols
+        cells[k, 1] = j - (j // cols) * cols
+        j = prev[j]
+    blocked = ~config
+    corners = np.empty((count, 2), np.int64)
+    corners[0] = cells[0]
+    m = 1
+    i = 0
+    while i < count - 1:
+        j = count - 1
+        ar = corners[m - 1, 0]
+        ac = corners[m - 1, 1]
+        while j > i + 1 and not segment_is_clear(
+            blocked, ac + 0.5, ar + 0.5, cells[j, 1] + 0.5, cells[j, 0] + 0.5
+        ):
+            j -= 1
+        corners[m] = cells[j]
+        m += 1
+        i = j
+    return node_at[goal // cols, goal - (goal // cols) * cols] - 1, corners[:m]
+
+
+@njit(cache=True)
+def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
+    """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
+
+    Square rings of growing Chebyshev radius ``k`` (every cell of ring ``k`` is at least
+    ``k`` away), until ``k`` exceeds the best distance or ``limit``; ties go to the smaller
+    column, then the smaller row: the cell ``scipy.ndimage.distance_transform_edt`` returns
+    (checked on random masks), so fallback targets stay those of the distance transform.
+    Returns ``(distance, row, col)`` arrays; ``inf, -1, -1`` where no cell lies within
+    Chebyshev distance ``limit`` (a result may still be farther than ``limit``: callers
+    filter on the distance).
+    """
+    rows, cols = mask.shape
+    nq = rows_q.shape[0]
+    out_d = np.full(nq, np.inf)
+    out_r = np.full(nq, -1, np.int64)
+    out_c = np.full(nq, -1, np.int64)
+    for q in range(nq):
+        r0 = rows_q[q]
+        c0 = cols_q[q]
+        best2 = np.inf
+        k = 0
+        while k <= limit and k * k <= best2:
+            for dr in range(-k, k + 1):
+                r = r0 + dr
+                if r < 0 or r >= rows:
+                    continue
+                step = 1 if dr in (-k, k) else max(2 * k, 1)
+                for dc in range(-k, k + 1, step):
+                    c = c0 + dc
+                    if 0 <= c < cols and mask[r, c]:
+                        d2 = dr * dr + dc * dc
+                        if d2 < best2 or (
+                            d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
+                        ):
+                            best2 = d2
+                            out_r[q] = r
+                            out_c[q] = c
+            k += 1
+        if best2 < np.inf:
+            out_d[q] = math.sqrt(best2)
+    return out_d, out_r, out_c

@@ -1,0 +1,131 @@
+"""Planning kernels of the topological explorer against the scipy / brute-force references."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from toponav.explore import graph_nav as gn
+from toponav.explore import plan_kernels as pk
+from toponav.frame import GridFrame
+from toponav.raycast import segment_is_clear
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.0, 5.0), st.sampled_from([0.0, 0.02, 0.1, 0.4]))
+def test_config_free_fast_equals_configuration_free(seed, radius, density):
+    from scipy import ndimage  # noqa: PLC0415
+
+    from toponav.world.reachability import body_footprint  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    blocked = rng.random(shape) < density
+    # The reference: scipy's dilation by the body footprint, outside the raster blocked.
+    fp = body_footprint(radius)
+    pad = fp.shape[0] // 2
+    padded = np.pad(blocked, pad, constant_values=True)
+    expected = ~ndimage.binary_dilation(padded, structure=fp)[
+        pad : pad + shape[0], pad : pad + shape[1]
+    ]
+    assert np.array_equal(pk.config_free_fast(blocked, radius), expected)
+
+
+def _frontier_reference(free, unknown, ignored, min_piece):
+    from scipy import ndimage  # noqa: PLC0415
+
+    mask = unknown & gn.dilate8(free) & ~ignored
+    labels, count = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    keep = sizes >= min_piece
+    keep[0] = False
+    return keep[labels] if min_piece > 1 else mask
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 8))
+def test_frontier_mask_matches_label_and_bincount(seed, min_piece):
+    rng = np.random.default_rng(seed)
+    state = rng.integers(0, 3, size=(25, 31))  # 0 free, 1 unknown, 2 occupied
+    free, unknown = state == 0, state == 1
+    ignored = rng.random(state.shape) < 0.05
+    got = gn.frontier_mask(free, unknown, ignored, min_piece_cells=min_piece)
+    assert np.array_equal(got, _frontier_reference(free, unknown, ignored, min_piece))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.5, 6.0))
+def test_count_in_discs_matches_brute_force(seed, radius_cells):
+    rng = np.random.default_rng(seed)
+    frame = GridFrame((30, 40), 0.01)
+    mask = rng.random(frame.shape) < 0.05
+    xy = rng.uniform([-0.02, -0.02], [0.42, 0.32], size=(12, 2))  # some points off the grid
+    got = gn.count_in_discs(mask, frame, xy, radius_cells * 0.01)
+    r0, c0 = frame.world_to_cell(xy[:, 0], xy[:, 1])
+    rows, cols = np.nonzero(mask)
+    for i in range(len(xy)):
+        inside = (rows - r0[i]) ** 2 + (cols - c0[i]) ** 2 <= radius_cells**2
+        assert got[i] == int(inside.sum())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.floats(1.0, 8.0))
+def test_nearest_cell_matches_the_distance_transform(seed, limit):
+    from scipy import ndimage  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((20, 24)) < 0.04
+    rows, cols = np.nonzero(rng.random(mask.shape) < 0.2)
+    dist, tr, tc = pk.nearest_cell_kernel(mask, rows, cols, limit)
+    if mask.any():
+        edt, (ir, ic) = ndimage.distance_transform_edt(~mask, return_indices=True)
+        expected = edt[rows, cols]
+    else:
+        expected = np.full(len(rows), np.inf)
+    near = expected <= limit
+    assert np.array_equal(dist[near], expected[near])
+    if mask.any():  # the same cell as scipy's, ties included
+        assert np.array_equal(tr[near], ir[rows, cols][near])
+        assert np.array_equal(tc[near], ic[rows, cols][near])
+    assert np.all(dist[~near] > limit)  # inf, or found in the last ring but too far
+    hit = np.isfinite(dist)
+    assert mask[tr[hit], tc[hit]].all()
+    assert np.allclose(np.hypot(tr[hit] - rows[hit], tc[hit] - cols[hit]), dist[hit])
+
+
+def test_grid_join_reaches_the_nearest_node_around_a_wall():
+    from scipy.sparse import coo_matrix  # noqa: PLC0415
+    from scipy.sparse.csgraph import dijkstra  # noqa: PLC0415
+
+    config = np.ones((12, 14), dtype=bool)
+    config[2:11, 6] = False  # a wall with a gap at the top
+    node_at = np.zeros(config.shape, dtype=np.int64)
+    node_at[10, 10] = 1  # behind the wall
+    node_at[0, 0] = 2  # in straight sight but farther along the grid
+    found, corners = pk.grid_join_kernel(config, node_at, 10, 4)
+    assert found == 0  # node index 0 (node_at - 1)
+    assert tuple(corners[0]) == (10, 4)
+    assert tuple(corners[-1]) == (10, 10)
+    blocked = ~config
+    for a, b in itertools.pairwise(corners.tolist()):
+        assert segment_is_clear(blocked, a[1] + 0.5, a[0] + 0.5, b[1] + 0.5, b[0] + 0.5)
+    # Against scipy's Dijkstra on the 8-connected grid graph: the pulled path is no longer.
+    n_rows, n_cols = config.shape
+    rows, cols, weights = [], [], []
+    for r in range(n_rows):
+        for c in range(n_cols):
+            for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
+                a, b = r + dr, c + dc
+                if 0 <= a < n_rows and 0 <= b < n_cols and config[r, c] and config[a, b]:
+                    rows.append(r * n_cols + c)
+                    cols.append(a * n_cols + b)
+                    weights.append(math.hypot(dr, dc))
+    graph = coo_matrix((weights, (rows, cols)), shape=(config.size, config.size)).tocsr()
+    grid_len = dijkstra(graph, directed=False, indices=10 * n_cols + 4)[10 * n_cols + 10]
+    pulled = sum(math.dist(a, b) for a, b in itertools.pairwise(corners.tolist()))
+    assert pulled <= grid_len + 1e-9
+    assert pulled > 6.0  # it had to go round the wall
