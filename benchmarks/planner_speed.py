@@ -195,8 +195,7 @@ def main() -> None:
         print(f"{'arena':12s} {'grid':8s} {'planner':16s} " + " ".join(f"{k:>11s}" for k in keys))
         for row in mine:
             cells = " ".join(
-                f"{row[k]:11.2f}" if isinstance(row[k], float) else f"{row[k]!s:>11s}"
-                for k in keys
+                f"{row[k]:11.2f}" if isinstance(row[k], float) else f"{row[k]!s:>11s}" for k in keys
             )
             print(f"{row['arena']:12s} {row['grid']:8s} {row['planner']:16s} {cells}")
     vi = [r for r in rows if r["planner"] == "value-iteration"]
