@@ -82,16 +82,18 @@ def main() -> None:
         for latency in args.latency:
             configs = [
                 dataclasses.replace(
-                    c, planner="latency",
+                    c,
+                    planner="latency",
                     planner_params=(("inner", c.planner), ("latency_s", latency)),
                 )
                 for c in base
             ]
             keys = sweep(configs, store).keys
             rows = [  # grouped by the inner planner
-                dataclasses.replace(row, config={
-                    **row.config, "planner": dict(row.config["planner_params"])["inner"]
-                })
+                dataclasses.replace(
+                    row,
+                    config={**row.config, "planner": dict(row.config["planner_params"])["inner"]},
+                )
                 for row in store.rows(keys)
             ]
             summary = summarize(rows)

@@ -69,8 +69,8 @@ def test_ranking_uses_path_distance_not_straight_line():
     robot = (1, 5)
     dist = _grid_distance(passable, robot)
     labels = np.zeros((9, 15), np.int32)
-    labels[1, 9] = 1   # right behind the wall: 4 cells straight, far by path
-    labels[1, 0] = 2   # 5 cells away on the robot's side
+    labels[1, 9] = 1  # right behind the wall: 4 cells straight, far by path
+    labels[1, 0] = 2  # 5 cells away on the robot's side
     ranked = rank_frontiers(labels, 2, dist, 0.01, reach_cells=0.0, gain_scale=0.0)
     assert [f.label for f in ranked] == [2, 1]
     assert ranked[1].distance_m > 0.1  # around the wall, not 0.04 m

@@ -22,30 +22,47 @@ def _row(world, planner, seed, sim_time_s, *, status="ok", nodes=0, cells=0, sam
     result = None
     if status == "ok":
         result = {
-            "status": "complete", "sim_time_s": sim_time_s, "lower_bound_s": 100.0,
-            "coverage": 0.995, "collisions": 0,
+            "status": "complete",
+            "sim_time_s": sim_time_s,
+            "lower_bound_s": 100.0,
+            "coverage": 0.995,
+            "collisions": 0,
             "entities": {"grid_cells": cells, "graph_nodes": nodes, "graph_edges": nodes + 1},
-            "t90_s": sim_time_s / 2, "t99_s": sim_time_s, "path_length_m": 3.0,
-            "decisions": 10, "planning_wall_s": 0.05,
+            "t90_s": sim_time_s / 2,
+            "t99_s": sim_time_s,
+            "path_length_m": 3.0,
+            "decisions": 10,
+            "planning_wall_s": 0.05,
         }
     codes = np.zeros((4, 5), np.uint8)
     codes[1:3, 1:4] = 1
     codes[0] = 2
     artifacts = {
         "trajectory": [[0.01, 0.01], [0.02, 0.03]],
-        "map": {"rows": 4, "cols": 5, "resolution_m": 0.01, "origin_xy_m": [0.0, 0.0],
-                "codes": (codes + 48).tobytes().decode()},
+        "map": {
+            "rows": 4,
+            "cols": 5,
+            "resolution_m": 0.01,
+            "origin_xy_m": [0.0, 0.0],
+            "codes": (codes + 48).tobytes().decode(),
+        },
         "graph": {"nodes": [[0.01, 0.01], [0.03, 0.02]], "edges": [[0, 1]]} if nodes else None,
     }
     return TrialRow(
         key=f"{world}-{planner}-{seed}",
-        config={"world": world, "planner": planner, "seed": seed,
-                "start": {"x_m": 0.1, "y_m": 0.2, "theta_rad": 0.0}},
-        status=status, result=result,
+        config={
+            "world": world,
+            "planner": planner,
+            "seed": seed,
+            "start": {"x_m": 0.1, "y_m": 0.2, "theta_rad": 0.0},
+        },
+        status=status,
+        result=result,
         samples={"t_s": [0.0, sim_time_s], "coverage": [0.1, 0.995]} if samples else None,
         artifacts=artifacts if status == "ok" else None,
         error="Traceback\nRuntimeError: boom" if status == "error" else None,
-        wall_s=1.0, version="0.1.0",
+        wall_s=1.0,
+        version="0.1.0",
     )
 
 
@@ -107,8 +124,13 @@ def test_write_report_files(tmp_path):
     rows = _rows()
     written = write_report(rows, tmp_path)
     names = {p.name for p in written}
-    assert {"table1.md", "table2.md", "results.csv", "coverage_office.png",
-            "runs_office.png"} <= names
+    assert {
+        "table1.md",
+        "table2.md",
+        "results.csv",
+        "coverage_office.png",
+        "runs_office.png",
+    } <= names
     for p in written:
         assert p.stat().st_size > 0
     with (tmp_path / "results.csv").open() as fh:

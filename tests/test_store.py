@@ -58,10 +58,21 @@ def test_put_and_read_back(tmp_path):
     key = trial_key(cfg)
     art = {"map": {"rows": 2, "data": "abc"}, "trajectory": [[0.0, 1.0]]}
     with ResultStore(tmp_path / "r.sqlite") as store:
-        store.put(key, cfg, status="ok", result={"sim_time_s": 12.5},
-                  samples={"t_s": [0, 1], "coverage": [0.0, 0.5]}, artifacts=art, wall_s=0.3)
-        store.put("k2", {"world": "maze", "planner": "frontier", "seed": 0}, status="error",
-                  error="Traceback ...\nValueError: boom")
+        store.put(
+            key,
+            cfg,
+            status="ok",
+            result={"sim_time_s": 12.5},
+            samples={"t_s": [0, 1], "coverage": [0.0, 0.5]},
+            artifacts=art,
+            wall_s=0.3,
+        )
+        store.put(
+            "k2",
+            {"world": "maze", "planner": "frontier", "seed": 0},
+            status="error",
+            error="Traceback ...\nValueError: boom",
+        )
         with pytest.raises(InvalidParameterError, match="status"):
             store.put("k3", cfg, status="weird")
     with ResultStore(tmp_path / "r.sqlite") as store:
@@ -83,8 +94,9 @@ def test_put_and_read_back(tmp_path):
 def test_replacing_a_row_keeps_one_row(tmp_path):
     with ResultStore(tmp_path / "r.sqlite") as store:
         for value in (1.0, 2.0):
-            store.put("k", {"world": "w", "planner": "p", "seed": 0}, status="ok",
-                      result={"v": value})
+            store.put(
+                "k", {"world": "w", "planner": "p", "seed": 0}, status="ok", result={"v": value}
+            )
         assert len(store) == 1
         assert store.get("k").result == {"v": 2.0}
 

@@ -67,8 +67,13 @@ def test_resume_runs_nothing_twice_and_progress_counts(tmp_path):
 @pytest.mark.slow
 def test_a_trial_that_raises_is_recorded_and_the_others_finish(tmp_path):
     good = _configs(trials=1)
-    bad = EpisodeConfig(world=TINY, planner="frontier", seed=0, max_sim_time_s=5.0,
-                        planner_params=(("no_such_parameter", 1.0),))
+    bad = EpisodeConfig(
+        world=TINY,
+        planner="frontier",
+        seed=0,
+        max_sim_time_s=5.0,
+        planner_params=(("no_such_parameter", 1.0),),
+    )
     with ResultStore(tmp_path / "r.sqlite") as store:
         summary = sweep([good[0], bad, good[1]], store)
         assert (summary.ran, summary.errors) == (3, 1)
@@ -87,8 +92,13 @@ def test_a_trial_that_raises_is_recorded_and_the_others_finish(tmp_path):
 
 @pytest.mark.slow
 def test_process_pool_matches_in_process(tmp_path):
-    bad = EpisodeConfig(world=TINY, planner="frontier", seed=0, max_sim_time_s=5.0,
-                        planner_params=(("no_such_parameter", 1.0),))
+    bad = EpisodeConfig(
+        world=TINY,
+        planner="frontier",
+        seed=0,
+        max_sim_time_s=5.0,
+        planner_params=(("no_such_parameter", 1.0),),
+    )
     configs = [*_configs(), bad]
     with ResultStore(tmp_path / "a.sqlite") as a, ResultStore(tmp_path / "b.sqlite") as b:
         keys = sweep(configs, a, workers=1).keys
@@ -107,7 +117,10 @@ def test_dask_local_cluster_matches_local_row_for_row(tmp_path):
         for name in ("distributed", "tornado", "bokeh"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
         cluster = distributed.LocalCluster(
-            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None,
+            n_workers=1,
+            threads_per_worker=2,
+            processes=False,
+            dashboard_address=None,
             silence_logs=logging.CRITICAL,
         )
         try:

@@ -262,9 +262,17 @@ class ResultStore:
             "SELECT key, config, status, result, samples, artifacts, error, wall_s, version "
             f"FROM trials {where} ORDER BY world, planner, seed, key"
         )
-        for key, cfg, status, result, samples, artifacts, error, wall_s, version in (
-            self._conn.execute(sql, params)
-        ):
+        for (
+            key,
+            cfg,
+            status,
+            result,
+            samples,
+            artifacts,
+            error,
+            wall_s,
+            version,
+        ) in self._conn.execute(sql, params):
             yield TrialRow(
                 key=key,
                 config=json.loads(cfg),

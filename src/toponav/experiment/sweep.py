@@ -228,9 +228,7 @@ def _run_pool(
     context = multiprocessing.get_context("spawn")
     queue = list(reversed(pending))
     running: dict[Future, str] = {}
-    pool = ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=_ignore_sigint
-    )
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
     try:
         while queue or running:
             while queue and len(running) < 2 * workers:

@@ -73,7 +73,11 @@ def _plan_artists(ax: plt.Axes, snapshot: dict[str, Any], extent) -> list[Any]:
         field = np.ma.masked_invalid(np.where(np.isfinite(cost), cost, np.nan))
         if field.count():
             shade = ax.imshow(
-                field, cmap="viridis_r", alpha=0.45, extent=extent, interpolation="nearest",
+                field,
+                cmap="viridis_r",
+                alpha=0.45,
+                extent=extent,
+                interpolation="nearest",
                 zorder=2,
             )
             artists.append(shade)
