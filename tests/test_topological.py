@@ -16,7 +16,7 @@ from toponav.frame import GridFrame
 from toponav.mapping import OccupancyGrid
 from toponav.robot import load_robot
 from toponav.simulator import Simulator
-from toponav.types import Pose
+from toponav.types import Observation, Pose
 from toponav.world.core import World
 from toponav.world.reachability import reachable_free_mask
 
@@ -187,3 +187,61 @@ def test_a_door_closing_under_the_plan_leads_to_a_replan_not_a_collision():
     assert after[:, 0].max() < 0.40 - ROBOT.body_radius_m + 0.005
     assert explorer.status.state == "complete", explorer.status.reason
     assert "none reachable" in explorer.status.reason
+
+
+def _given_up_door_grid(region: str):
+    """The left room of ``door_world(False)`` known, the door's far edge given up.
+
+    ``region="room"``: behind the door lies the whole unexplored right room (a large unknown
+    region). ``region="speck"``: the right room is known too, except a 3x3 pocket just past
+    the door, walled in but for the given-up cells (a speck the sonars cannot resolve).
+    """
+    world = door_world(False)
+    free = world.free.copy()
+    occupied = world.occupied.copy()
+    if region == "room":
+        free[:, 42:] = False
+    else:
+        free[12:28, 42:46] = False
+        occupied[12:28, 42:46] = True
+        occupied[15:18, 42:45] = False  # the pocket: unknown, open to the door at col 42
+    grid = OccupancyGrid.from_masks(world.frame, ROBOT, free=free, occupied=occupied)
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    explorer._setup(grid)
+    unknown = grid.unknown_mask()
+    edge = unknown & np.roll(grid.free_mask(), 1, axis=1)  # unknown cells right of free ones
+    assert edge.sum() >= 3
+    # What the exposure / visit rules do at an entrance the sonars grazed: give it up.
+    explorer._ignored |= edge
+    for k in range(1, 3):
+        explorer._ignored |= unknown & np.roll(edge, k, axis=0) & ~grid.free_mask()
+    obs = Observation(10.0, Pose(0.20, 0.20, 0.0), np.full(ROBOT.sonar.count, 0.15))
+    return grid, explorer, obs
+
+
+def test_premature_complete_with_large_unknown_region_behind_given_up_frontier():
+    # The maze failure: the robot gave up the frontier cells at the entrance of an
+    # unexplored quarter and declared the arena complete at coverage 0.7. Given-up cells
+    # next to a large unknown region are taken back before "complete" and the plan leads
+    # through the door.
+    grid, explorer, obs = _given_up_door_grid("room")
+    assert explorer._replan(grid, obs), explorer.status.reason
+    assert not explorer.status.done
+    assert explorer._plan is not None and explorer._plan.path.goal_xy_m[0] > 0.38
+    assert explorer.stats.extra["events"]["readmitted"] > 0
+
+
+def test_given_up_speck_in_a_wall_stays_given_up_and_the_arena_is_complete():
+    grid, explorer, obs = _given_up_door_grid("speck")
+    assert not explorer._replan(grid, obs)
+    assert explorer.status.state == "complete", explorer.status.reason
+    assert explorer.stats.extra["events"]["readmitted"] == 0
+
+
+def test_readmission_is_bounded_by_max_readmissions():
+    grid, explorer, obs = _given_up_door_grid("room")
+    before = explorer._ignored.copy()
+    assert explorer._readmit(grid)
+    explorer._ignored |= before  # given up again on the next visit
+    assert not explorer._readmit(grid)

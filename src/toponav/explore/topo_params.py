@@ -73,6 +73,17 @@ class TopologicalParams:
         way to it) this many times are given up.
     give_up_radius_fraction : float
         "Close": within this fraction of (sonar range + body radius) of the robot centre.
+    readmit_region_cells : int or None
+        Before ``complete``, given-up frontier cells are re-admitted (their exposure and
+        visits reset) when they border an 8-connected region of unknown cells at least this
+        large and lie in a frontier piece (given-up cells included) at least a body diameter
+        long: the edge of genuinely unexplored space (a corridor into an unexplored quarter),
+        not a speck in a wall, behind a thin wall or at a corner. ``None``: eight body discs
+        in cells. The plan is then retried; ``complete`` only when nothing re-admitted is
+        reachable.
+    max_readmissions : int
+        How often one cell can be re-admitted (bounds the exploration: a cell that still
+        cannot be classified is given up for good).
     recheck_period_s : float
         How often the rest of the current segment is checked against the current grid.
     replan_burst : int
@@ -112,6 +123,8 @@ class TopologicalParams:
     give_up_exposure_s: float = 1.0
     give_up_radius_fraction: float = 0.85
     max_goal_visits: int = 3
+    readmit_region_cells: int | None = None
+    max_readmissions: int = 1
     recheck_period_s: float = 0.25
     replan_burst: int = 4
     stuck_timeout_s: float = 180.0
@@ -151,6 +164,7 @@ class TopologicalParams:
             "join_candidates",
             "replan_burst",
             "max_goal_visits",
+            "max_readmissions",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
@@ -160,6 +174,13 @@ class TopologicalParams:
         ):
             raise InvalidParameterError(
                 f"growth_min_cells must be None or an int >= 0, got {self.growth_min_cells!r}"
+            )
+        if self.readmit_region_cells is not None and not (
+            isinstance(self.readmit_region_cells, int) and self.readmit_region_cells >= 1
+        ):
+            raise InvalidParameterError(
+                "readmit_region_cells must be None or an int >= 1, "
+                f"got {self.readmit_region_cells!r}"
             )
         if self.early_stall_s is not None and not (
             isinstance(self.early_stall_s, int | float)

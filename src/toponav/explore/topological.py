@@ -34,6 +34,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.explore import graph_nav as gn
@@ -106,6 +107,7 @@ class TopologicalExplorer:
             "fallback_goals": 0,
             "collided": 0,
             "bare_replans": 0,
+            "readmitted": 0,
         }
         self._graph = None
         self._entities = {"grid_cells": 0, "graph_nodes": 0, "graph_edges": 0}
@@ -228,6 +230,14 @@ class TopologicalExplorer:
         self._n_given_up = 0
         self._echo = np.zeros(grid.shape, dtype=bool)
         self._visits = np.zeros(grid.shape, dtype=np.int16)
+        self._readmits = np.zeros(grid.shape, dtype=np.int16)
+        self._optimistic = np.zeros(grid.shape, dtype=bool)
+        if p.readmit_region_cells is None:
+            body_disc_cells = math.pi * self._body_radius_cells**2
+            self._readmit_region = max(1, round(8 * body_disc_cells))
+        else:
+            self._readmit_region = p.readmit_region_cells
+        self._readmit_width = max(1, math.ceil(2 * self._body_radius_cells))
         self._goal_dr, self._goal_dc = gn.disc_offsets(self._goal_radius_m / res)
 
     def _uv(self, x_m: float, y_m: float) -> tuple[float, float]:
@@ -485,12 +495,17 @@ class TopologicalExplorer:
         """
         t = obs.t_s
         wall0 = time.perf_counter()
-        path, frontier, unknown = self._plan_on(grid, obs, cautious=True)
-        bare = False
-        if path is None and not self._no_join:
-            self._events["bare_replans"] += 1
-            bare = True
-            path, frontier, unknown = self._plan_on(grid, obs, cautious=False)
+        while True:
+            path, frontier, unknown = self._plan_on(grid, obs, cautious=True)
+            bare = False
+            if path is None and not self._no_join:
+                self._events["bare_replans"] += 1
+                bare = True
+                path, frontier, unknown = self._plan_on(grid, obs, cautious=False)
+            # Nothing reachable: before "complete", take back given-up cells at the edge of a
+            # large unknown region (each only ``max_readmissions`` times, so this ends).
+            if path is not None or self._no_join or not self._readmit(grid):
+                break
         self._planning_wall_s += time.perf_counter() - wall0
         if path is not None:
             self._mode = "follow"
@@ -514,6 +529,48 @@ class TopologicalExplorer:
         )
         return False
 
+    def _readmit(self, grid: OccupancyGrid) -> bool:
+        """Re-admit given-up frontier cells that border genuinely unexplored space.
+
+        The give-up rules (exposure, visits) cannot tell a speck the sonars never resolve
+        (inside or behind a wall, at a corner) from the entrance of an unexplored quarter
+        that happened to stay unknown while the robot was near. The grid can, once nothing
+        else is left: a cell is re-admitted when it is unknown, next to known free space, in
+        an 8-connected unknown region of at least ``readmit_region_cells`` cells, and in a
+        frontier piece (given-up cells included) at least a body diameter long. Its exposure
+        and visit counts start again. ``True`` when any cell was re-admitted.
+        """
+        unknown = grid.unknown_mask()
+        frontier = unknown & gn.dilate8(grid.free_mask())
+        cand = frontier & self._ignored & (self._readmits < self.params.max_readmissions)
+        if not cand.any():
+            return False
+        eight = np.ones((3, 3), dtype=bool)
+        regions, _ = ndimage.label(unknown, structure=eight)
+        region_cells = np.bincount(regions.ravel())
+        region_cells[0] = 0
+        pieces, _ = ndimage.label(frontier, structure=eight)
+        piece_cells = np.bincount(pieces.ravel())
+        piece_cells[0] = 0
+        take = (
+            cand
+            & (region_cells[regions] >= self._readmit_region)
+            & (piece_cells[pieces] >= self._readmit_width)
+        )
+        n = int(np.count_nonzero(take))
+        if n == 0:
+            return False
+        self._ignored[take] = False
+        self._visits[take] = 0
+        self._exposure_s[take] = 0.0
+        self._readmits[take] += 1
+        near = take
+        for _ in range(self._readmit_width):
+            near = gn.dilate8(near)
+        self._optimistic |= near
+        self._events["readmitted"] += n
+        return True
+
     def _plan_on(self, grid: OccupancyGrid, obs: Observation, *, cautious: bool):
         """One graph build + goal choice + A* on the cautious or the bare C-space."""
         from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
@@ -526,7 +583,12 @@ class TopologicalExplorer:
             # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
             free = free & ~self._echo
             occupied = occupied | self._echo
-        config = pk.config_free_fast(~free, radius)
+        # Unknown cells just past a re-admitted frontier count as free for the C-space: a
+        # narrow known strip through an opening (sonar cones see little through it) must not
+        # keep the robot out of sonar range of the unexplored space behind it. The sonars
+        # still guard the drive in (a wall there blocks the plan and counts as a visit).
+        passable = free | (self._optimistic & unknown)
+        config = pk.config_free_fast(~passable, radius)
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
         self._graph = topo
@@ -544,7 +606,7 @@ class TopologicalExplorer:
         path = self._choose_path(
             graph,
             frontier=frontier,
-            free=free,
+            free=passable,
             occupied=occupied,
             config=config,
             grid=grid,
@@ -576,6 +638,12 @@ class TopologicalExplorer:
             if links:
                 break
         covered = np.zeros(frame.shape, dtype=bool)
+        if links:
+            # Fallback targets only in the robot's part of C-space: the nearest C-space cell of
+            # a frontier seen through a door is often a small island of known free space
+            # inside the unexplored room, which no path reaches (the "complete" of office
+            # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
+            config = _reachable_part(config, graph, links, robot_xy, frame)
         for n in goals:
             attrs = graph.nodes[n]
             r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
@@ -615,6 +683,22 @@ class TopologicalExplorer:
         if path is not None and p.shortcut_waypoints:
             path = gn.shortcut_path(path, robot_xy, ~config, frame)
         return path
+
+
+def _reachable_part(config, graph, links, robot_xy, frame):
+    """The 8-connected components of ``config`` holding the robot or a node it joins."""
+    labels, _ = ndimage.label(config, structure=np.ones((3, 3), dtype=bool))
+    keep = set()
+    r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
+    if 0 <= r < frame.rows and 0 <= c < frame.cols:
+        keep.add(int(labels[r, c]))
+    for node, _dist in links:
+        attrs = graph.nodes[node]
+        r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
+        if 0 <= r < frame.rows and 0 <= c < frame.cols:
+            keep.add(int(labels[r, c]))
+    keep.discard(0)
+    return np.isin(labels, list(keep)) if keep else config
 
 
 def _jsonable(value: Any) -> Any:
