@@ -228,7 +228,8 @@ def test_premature_complete_with_large_unknown_region_behind_given_up_frontier()
     grid, explorer, obs = _given_up_door_grid("room")
     assert explorer._replan(grid, obs), explorer.status.reason
     assert not explorer.status.done
-    assert explorer._plan is not None and explorer._plan.path.goal_xy_m[0] > 0.38
+    assert explorer._plan is not None
+    assert explorer._plan.path.goal_xy_m[0] > 0.38
     assert explorer.stats.extra["events"]["readmitted"] > 0
 
 
@@ -240,7 +241,7 @@ def test_given_up_speck_in_a_wall_stays_given_up_and_the_arena_is_complete():
 
 
 def test_readmission_is_bounded_by_max_readmissions():
-    grid, explorer, obs = _given_up_door_grid("room")
+    grid, explorer, _obs = _given_up_door_grid("room")
     before = explorer._ignored.copy()
     assert explorer._readmit(grid)
     explorer._ignored |= before  # given up again on the next visit
