@@ -246,3 +246,42 @@ def test_readmission_is_bounded_by_max_readmissions():
     assert explorer._readmit(grid)
     explorer._ignored |= before  # given up again on the next visit
     assert not explorer._readmit(grid)
+
+
+def _open_grid_with_post(post: bool):
+    world = door_world(False)
+    free = world.free.copy()
+    occupied = world.occupied.copy()
+    if post:
+        # A 1 cm post 1 cm in front of the body edge, at (0.20 + 0.0285 + 0.015, 0.20).
+        r, c = (int(a) for a in world.frame.world_to_cell(0.2435, 0.20))
+        free[r, c] = False
+        occupied[r, c] = True
+    return OccupancyGrid.from_masks(world.frame, ROBOT, free=free, occupied=occupied)
+
+
+@pytest.mark.parametrize("post", [False, True])
+def test_normal_move_turns_before_a_known_post_the_sonars_miss(post):
+    grid = _open_grid_with_post(post)
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    # The sonars see nothing (the post is between two cones); only the map knows it.
+    obs = Observation(0.0, Pose(0.20, 0.20, 0.0), np.full(ROBOT.sonar.count, 0.15))
+    command = explorer.decide(grid, obs)
+    if post:
+        assert command.v_mps == 0.0
+        assert command.omega_radps != 0.0
+    else:
+        assert command.v_mps > 0.0
+
+
+def test_contact_in_normal_move_backs_off_then_turns():
+    grid = _open_grid_with_post(False)
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    ranges = np.full(ROBOT.sonar.count, 0.15)
+    first = explorer.decide(grid, Observation(0.0, Pose(0.20, 0.20, 0.0), ranges, True))
+    assert first.v_mps < 0.0
+    later = explorer.decide(grid, Observation(0.3, Pose(0.19, 0.20, 0.0), ranges))
+    assert later.v_mps == 0.0
+    assert later.omega_radps != 0.0

@@ -84,6 +84,10 @@ class TopologicalParams:
     max_readmissions : int
         How often one cell can be re-admitted (bounds the exploration: a cell that still
         cannot be classified is given up for good).
+    contact_turn_rad : float
+        On contact during normal move (a post or wall corner between the sonar cones: the
+        sonars see nothing ahead, so normal move would keep pushing), turn in place by this
+        angle before moving on; turning in place sweeps no new area for a round body.
     recheck_period_s : float
         How often the rest of the current segment is checked against the current grid.
     replan_burst : int
@@ -125,6 +129,7 @@ class TopologicalParams:
     max_goal_visits: int = 3
     readmit_region_cells: int | None = None
     max_readmissions: int = 1
+    contact_turn_rad: float = math.pi / 2
     recheck_period_s: float = 0.25
     replan_burst: int = 4
     stuck_timeout_s: float = 180.0
@@ -154,6 +159,12 @@ class TopologicalParams:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and 0 < value <= 1):
                 raise InvalidParameterError(f"{name} must be in (0, 1], got {value!r}")
+        if not (
+            isinstance(self.contact_turn_rad, int | float) and 0 < self.contact_turn_rad <= math.pi
+        ):
+            raise InvalidParameterError(
+                f"contact_turn_rad must be in (0, pi], got {self.contact_turn_rad!r}"
+            )
         for name in ("clearance_margin_m", "unknown_bonus_m", "echo_mark_range_m"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):

@@ -48,6 +48,9 @@ from toponav.mapping import OccupancyGrid
 from toponav.robot import RobotSpec
 from toponav.types import Command, Observation, Pose
 
+# Reversing after a contact: about a centimetre at half speed, back over known free cells.
+_CONTACT_BACKOFF_S = 0.25
+
 
 @dataclass
 class _Plan:
@@ -89,6 +92,9 @@ class TopologicalExplorer:
         self._mode = "normal"
         self._plan: _Plan | None = None
         self._turn = 0
+        self._spin_until_s = -math.inf
+        self._back_until_s = -math.inf
+        self._spin_dir = 1.0
         self._samples: list[tuple[float, int]] = []
         self._next_sample_s = -math.inf
         self._phase_start_s = 0.0
@@ -156,6 +162,24 @@ class TopologicalExplorer:
                     return command
             if self._status.done:
                 return Command(0.0, 0.0)
+        if obs.collided and self._mode == "normal":
+            # Pushing against something the sonars do not see: turn away in place first.
+            # Back off along the path just driven (known free) for a moment, then turn.
+            rate = self._robot.max_turn_rate_radps
+            self._back_until_s = t + _CONTACT_BACKOFF_S
+            self._spin_until_s = self._back_until_s + self.params.contact_turn_rad / rate
+            self._spin_dir = 1.0 if self._turn >= 0 else -1.0
+        elif t >= self._spin_until_s and self._front_blocked(grid, pose):
+            # A known wall (grid or echo) right in front that the sonars miss (a post
+            # between two cones, a corner at a grazing angle): turn before touching it.
+            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / (
+                self._robot.max_turn_rate_radps
+            )
+            self._spin_dir = 1.0 if self._turn >= 0 else -1.0
+        if t < self._back_until_s:
+            return Command(-0.5 * self._robot.max_speed_mps, 0.0)
+        if t < self._spin_until_s:
+            return Command(0.0, self._spin_dir * self._robot.max_turn_rate_radps)
         command, self._turn = normal_move(
             obs.ranges_m, self._robot, self._geometry, self.params.normal, self._turn
         )
@@ -404,6 +428,30 @@ class TopologicalExplorer:
                 self._goal_dc,
                 grid.model.free_threshold,
                 grid.model.occupied_threshold,
+            )
+        )
+
+    def _front_blocked(self, grid: OccupancyGrid, pose: Pose) -> bool:
+        """Whether a known obstacle cell lies just ahead of the body (about 1 cm of travel).
+
+        The cells near the heading line from half a body radius to a cell past the body
+        edge, within 0.7 body radii of it: cells beside the body are never flagged (they
+        would be inside it), so driving along a wall is not disturbed.
+        """
+        u, v = self._uv(pose.x_m, pose.y_m)
+        du, dv = math.cos(pose.theta_rad), -math.sin(pose.theta_rad)
+        radius = self._body_radius_cells
+        a, b = 0.5 * radius, radius + 1.0
+        return bool(
+            tk.segment_blocked_kernel(
+                grid.log_odds,
+                self._echo,
+                grid.model.occupied_threshold,
+                u + a * du,
+                v + a * dv,
+                u + b * du,
+                v + b * dv,
+                max(0.7 * radius - 0.7071, 0.0),
             )
         )
 
