@@ -34,10 +34,11 @@ class TopologicalParams:
         once it has run this long (seconds) and grew less than ``early_stall_fraction``
         times ``growth_min_cells`` per window *pro rata* since it began: a stretch that
         reveals almost nothing after an arrival does not have to wait for the whole window.
-        ``None`` (the default): only the window. Off because it is not safe yet: with 1-2 s
-        (fraction 0.1-1) office and aaai got 6-12 % faster, but maze runs ended
-        ``complete`` at coverage 0.72 (more arrivals, so more goals given up after
-        ``max_goal_visits``, behind walls the grid shows where the maze has openings).
+        ``None``: only the window. Default 1 s at fraction 0.5: with ``shortcut_waypoints``
+        it cuts the mean simulated time by 21-35 % on the five paper arenas (seeds 0-14).
+        It was off while given-up entrances could end a maze run ``complete`` at coverage
+        0.72 (more arrivals, more goals given up); re-admission before ``complete``
+        (``readmit_region_cells``) removed that failure.
     early_stall_fraction : float
         See ``early_stall_s``.
     clearance_margin_m : float
@@ -104,17 +105,16 @@ class TopologicalParams:
     shortcut_waypoints : bool
         Drop the waypoints of a planned path that a straight line through the (cautious)
         configuration space can skip (:func:`toponav.explore.graph_nav.shortcut_path`).
-        Off by default: it made radial maze 21 %, office 7 % and aaai 4 % faster (seeds
-        0-4), but one maze run ended ``complete`` at coverage 0.73 (the failure mode of
-        ``early_stall_s``).
+        On by default (see ``early_stall_s``); it was off while it could end a maze run
+        ``complete`` at coverage 0.73, before re-admission of given-up entrances.
     """
 
     growth_window_s: float = 4.0
     growth_min_cells: int | None = None
     growth_min_fraction: float = 0.25
     growth_sample_s: float = 0.25
-    early_stall_s: float | None = None
-    early_stall_fraction: float = 1.0
+    early_stall_s: float | None = 1.0
+    early_stall_fraction: float = 0.5
     clearance_margin_m: float = 0.003
     goal_radius_m: float | None = None
     goal_radius_fraction: float = 0.85
@@ -136,7 +136,7 @@ class TopologicalParams:
     follow: FollowParams = field(default_factory=FollowParams)
     normal: NormalMoveParams = field(default_factory=NormalMoveParams)
     graph_options: tuple[tuple[str, Any], ...] = ()
-    shortcut_waypoints: bool = False
+    shortcut_waypoints: bool = True
 
     def __post_init__(self) -> None:
         for name in (

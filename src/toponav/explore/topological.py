@@ -23,7 +23,11 @@ Oscillation guards: a frontier cell that stays unknown while the robot spends
 ``give_up_exposure_s`` in total within ``give_up_radius_fraction`` of the sensing radius of it
 is given up (the sonars cannot classify it: a speck at a wall, a cell in a sonar shadow), so
 the robot does not return to it for ever; repeated blocked replans in a short time fall back to
-normal move.
+normal move. Before ``complete``, given-up cells at the edge of a large unknown region (an
+entrance the sonars grazed, not a speck in a wall) are re-admitted once, with the unknown
+cells just past them passable for planning; fallback goals lie in the robot's own part of
+configuration space. On contact in normal move (an obstacle between the sonar cones) the robot
+backs off and turns in place; a known wall cell right ahead makes it turn before touching.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from toponav.explore import plan_kernels as pk
 from toponav.explore import topo_kernels as tk
 from toponav.explore.base import ExplorerStats, ExplorerStatus
 from toponav.explore.behaviours import sonar_geometry
-from toponav.explore.motion import follow_step, normal_move
+from toponav.explore.motion import follow_step, normal_move, swept_travel_m
 from toponav.explore.topo_params import TopologicalParams
 from toponav.mapping import OccupancyGrid
 from toponav.robot import RobotSpec
@@ -50,6 +54,8 @@ from toponav.types import Command, Observation, Pose
 
 # Reversing after a contact: about a centimetre at half speed, back over known free cells.
 _CONTACT_BACKOFF_S = 0.25
+# Swept travel (body corridor ahead) below which normal move turns first: two steps at speed.
+_TOUCH_TRAVEL_M = 0.005
 
 
 @dataclass
@@ -169,6 +175,21 @@ class TopologicalExplorer:
             self._back_until_s = t + _CONTACT_BACKOFF_S
             self._spin_until_s = self._back_until_s + self.params.contact_turn_rad / rate
             self._spin_dir = 1.0 if self._turn >= 0 else -1.0
+        elif t >= self._spin_until_s and (
+            swept_travel_m(obs.ranges_m, self._geometry, self._robot.body_radius_m)
+            < _TOUCH_TRAVEL_M
+        ):
+            # An echo at touching distance in the body's swept corridor: turn away for a
+            # fixed time. Normal move's own turn stops as soon as the way looks clear, but a
+            # wall corner echoes on one step and not the next, so it drove into one (maze
+            # seed 20, 0.16 s after the start).
+            room = np.minimum(obs.ranges_m, self._geometry.range_m)
+            left = float(np.sum(room[self._geometry.sin_a > 1e-9]))
+            right = float(np.sum(room[self._geometry.sin_a < -1e-9]))
+            self._spin_dir = 1.0 if left >= right else -1.0
+            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / (
+                self._robot.max_turn_rate_radps
+            )
         elif t >= self._spin_until_s and self._front_blocked(grid, pose):
             # A known wall (grid or echo) right in front that the sonars miss (a post
             # between two cones, a corner at a grazing angle): turn before touching it.
