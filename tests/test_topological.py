@@ -285,3 +285,21 @@ def test_contact_in_normal_move_backs_off_then_turns():
     later = explorer.decide(grid, Observation(0.3, Pose(0.19, 0.20, 0.0), ranges))
     assert later.v_mps == 0.0
     assert later.omega_radps != 0.0
+
+
+def test_a_corner_echo_that_flickers_out_does_not_end_the_turn():
+    # A wall corner at 45 degrees echoes at 1 mm on one step and not on the next: the turn
+    # away must go on for its fixed time instead of driving into the corner (maze seed 20).
+    grid = _open_grid_with_post(False)
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    clear = np.full(ROBOT.sonar.count, 0.15)
+    touching = clear.copy()
+    touching[3] = 0.001  # the 45 degree sonar
+    pose = Pose(0.20, 0.20, 0.0)
+    first = explorer.decide(grid, Observation(0.0, pose, touching))
+    assert first.v_mps == 0.0
+    assert first.omega_radps < 0.0  # away from the left side
+    later = explorer.decide(grid, Observation(0.064, pose, clear))
+    assert later.v_mps == 0.0
+    assert later.omega_radps == first.omega_radps
