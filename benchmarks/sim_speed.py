@@ -27,10 +27,9 @@ import time
 
 import numpy as np
 
-from toponav.raycast import pad_blocked
 from toponav.robot import load_robot
 from toponav.simulator import Simulator
-from toponav.sonar import SonarRing, ring_kernel, surface_normals
+from toponav.sonar import SonarRing, ring_kernel, ring_raster, surface_normals
 from toponav.types import Command
 from toponav.world import arena_names, load_world
 from toponav.world.reachability import sample_start_pose
@@ -97,7 +96,7 @@ def time_arena(name, steps, repeats, robot):
     res = world.frame.resolution_m
     ring = SonarRing.from_robot(robot)
     occ = np.ascontiguousarray(world.occupied)
-    padded = pad_blocked(occ)
+    padded, masks, pad = ring_raster(occ, ring.range_m / res)
     normals = surface_normals(occ)
     geometry = np.ascontiguousarray(ring.geometry)
     rows = world.frame.rows
@@ -113,7 +112,7 @@ def time_arena(name, steps, repeats, robot):
     for _ in range(repeats):
         t0 = time.process_time()
         for u, v, c, s in image:
-            ring_kernel(padded, normals, geometry, u, v, c, s, body, rng_cells,
+            ring_kernel(padded, masks, pad, normals, geometry, u, v, c, s, body, rng_cells,
                         ring.cos_max_incidence, res, noise, out)
         ring_times.append((time.process_time() - t0) / len(image))
 

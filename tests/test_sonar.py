@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
-from toponav.raycast import first_hit_distance
+from toponav.raycast import cast_ray_cell_kernel, first_hit_distance
 from toponav.robot import load_robot
-from toponav.sonar import cast_ring, surface_normals
+from toponav.sonar import _strip_skip, cast_ring, ring_raster, surface_normals
 from toponav.types import Pose
 from toponav.world.core import World
 
@@ -179,3 +179,38 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
             for o in spec.ray_offsets_rad()
         )
         assert ranges[k] == pytest.approx(best * RES, abs=1e-9)
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    occ=worlds,
+    u=st.floats(0.0, 39.999),
+    v=st.floats(0.0, 39.999),
+    angle=st.floats(-math.pi, math.pi),
+    t_end=st.floats(0.0, 20.0),
+    grid_aligned=st.booleans(),
+)
+def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, grid_aligned):
+    """A strip 'miss' means the exact cast meets nothing; a skip gives the same bits."""
+    if grid_aligned:  # starts on cell edges and vertices, the rounding-sensitive cases
+        u, v = round(u * 2) / 2, round(v * 2) / 2
+    padded, masks, pad = ring_raster(occ, 20.0)
+    col, row = math.floor(u), math.floor(v)
+    if occ[row, col]:
+        return
+    du, dv = math.cos(angle), math.sin(angle)
+    stride = padded.shape[1]
+    flat = padded.reshape(-1)
+    base = pad * stride + pad
+    idx = base + row * stride + col
+    if abs(du) >= abs(dv):
+        skip = _strip_skip(masks[0].reshape(-1), base, 1, stride, u, v, du, dv, t_end + 1e-7)
+    else:
+        skip = _strip_skip(masks[1].reshape(-1), base, stride, 1, v, u, dv, du, t_end + 1e-7)
+    exact = cast_ray_cell_kernel(flat, stride, idx, u - col, v - row, du, dv, t_end, 0.0)
+    if skip < 0:
+        assert exact == (t_end, 0.0, 0.0)
+    else:
+        assert skip <= t_end + 1e-12
+        fast = cast_ray_cell_kernel(flat, stride, idx, u - col, v - row, du, dv, t_end, skip)
+        assert fast == exact  # bit for bit, normal included

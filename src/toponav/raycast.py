@@ -151,22 +151,30 @@ def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
                 return t, -step_u * 0.7071067811865476, -step_v * 0.7071067811865476
 
 
-def pad_blocked(blocked: ArrayLike) -> NDArray[np.bool_]:
-    """``blocked`` with a one-cell border of blocked cells, C-contiguous.
+def pad_blocked(blocked: ArrayLike, width: int = 1) -> NDArray[np.bool_]:
+    """``blocked`` with a border of ``width`` blocked cells, C-contiguous.
 
     The input of :func:`cast_ray_padded_kernel`, which needs no bounds checks because the
-    border stops every ray that starts inside (or on the edge of) the raster.
+    border stops every ray that starts inside (or on the edge of) the raster. The sonar ring
+    uses a border as wide as its range, so its strip tests may read past the first wall.
     """
-    return np.ascontiguousarray(np.pad(_as_blocked(blocked), 1, constant_values=True))
+    if width < 1:
+        raise InvalidParameterError(f"width must be >= 1, got {width}")
+    return np.ascontiguousarray(np.pad(_as_blocked(blocked), int(width), constant_values=True))
 
 
 @njit(cache=True)
-def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t):  # noqa: PLR0917
+def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t, t_skip):  # noqa: PLR0917
     """The traversal of :func:`cast_ray_padded_kernel` from a known free start cell.
 
     ``idx`` is the start cell's index in the flattened padded raster and ``(frac_u, frac_v)``
     the start point's offset inside it: the sonar ring finds them once per sonar and casts
     all rays of the cone from there.
+
+    ``t_skip`` (``<= max_t``; ``0`` for none) is a distance before which the caller knows the
+    ray enters no blocked cell: the crossings before it are counted without the merge (two
+    tight additions loops instead of a mispredicted branch per cell). The crossing times are
+    the same sums in the same order, so the result equals the unskipped traversal bit for bit.
     """
     inf = math.inf
     if dir_u != 0.0:
@@ -187,6 +195,14 @@ def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t)
         step_v = 0
         t_max_v = inf
         t_delta_v = inf
+    # Every crossing before t_skip enters a free cell (and touches free cells at vertex
+    # ties), so the merged traversal would just advance through them: do that per axis.
+    while t_max_u < t_skip:
+        t_max_u += t_delta_u
+        idx += step_u
+    while t_max_v < t_skip:
+        t_max_v += t_delta_v
+        idx += step_v
     while True:
         if t_max_u < t_max_v:
             t = max(t_max_u, 0.0)
@@ -240,7 +256,9 @@ def cast_ray_padded_kernel(padded, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR091
     idx = (row + 1) * stride + col + 1
     if flat[idx]:
         return 0.0, 0.0, 0.0
-    return cast_ray_cell_kernel(flat, stride, idx, u0 - col, v0 - row, dir_u, dir_v, max_t)
+    return cast_ray_cell_kernel(
+        flat, stride, idx, u0 - col, v0 - row, dir_u, dir_v, max_t, 0.0
+    )
 
 
 @njit(cache=True)

@@ -36,9 +36,14 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
-from toponav.raycast import pad_blocked
 from toponav.robot import RobotSpec, load_robot
-from toponav.sonar import DEFAULT_NORMAL_SIGMA_CELLS, SonarRing, ring_kernel, surface_normals
+from toponav.sonar import (
+    DEFAULT_NORMAL_SIGMA_CELLS,
+    SonarRing,
+    ring_kernel,
+    ring_raster,
+    surface_normals,
+)
 from toponav.types import Command, Observation, Pose
 from toponav.world.core import World
 from toponav.world.reachability import sample_start_pose, validate_start
@@ -113,7 +118,8 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 
 @njit(cache=True)
 def _step_kernel(  # noqa: PLR0917
-    occ, padded, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise, noise_row, out
+    occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
+    noise_row, out,
 ):
     """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
 
@@ -174,7 +180,7 @@ def _step_kernel(  # noqa: PLR0917
     state[2] = theta
     state[3] += abs(v) * dt * fraction
     ring_kernel(
-        padded, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        padded, masks, pad, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
         res, noise[noise_row], out,
     )
@@ -288,7 +294,7 @@ class Simulator:
         res = frame.resolution_m
         self._world = world
         self._occ = np.ascontiguousarray(world.occupied, dtype=bool)
-        self._padded = pad_blocked(self._occ)
+        self._padded, self._masks, self._pad = ring_raster(self._occ, self._ring.range_m / res)
         self._clear = clearance_field(self._occ)
         if self._ring.uses_incidence and self._sigma > 0:
             self._normals = surface_normals(self._occ, sigma_cells=self._sigma)
@@ -308,7 +314,8 @@ class Simulator:
         params[_P_COSINC] = self._ring.cos_max_incidence
         self._params = params
         self._kernel_args = (
-            self._occ, self._padded, self._clear, self._normals, self._geometry, params,
+            self._occ, self._padded, self._masks, self._pad, self._clear, self._normals,
+            self._geometry, params,
             self._state,
         )
 

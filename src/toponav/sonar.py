@@ -46,6 +46,7 @@ __all__ = [
     "SonarRing",
     "cast_ring",
     "ring_kernel",
+    "ring_raster",
     "surface_normals",
 ]
 
@@ -147,24 +148,127 @@ class SonarRing:
         return self.cos_max_incidence > -1.5
 
 
+#: Extension (cells along the ray) of each strip test beyond the echo bound: covers the
+#: rounding of the traversal's crossing times (~1e-13 cells) many times over.
+_STRIP_EPS_T = 1e-7
+#: Inflation (cells) of each strip's cross-axis extent, for the same reason, in the
+#: 32.32 fixed point of :func:`_strip_skip` (about 1e-6 cells).
+_FX_ONE = 4294967296.0
+_STRIP_EPS_FX = 4400
+
+
+def ring_raster(
+    blocked: NDArray[np.bool_], range_cells: float
+) -> tuple[NDArray[np.bool_], NDArray[np.uint8], int]:
+    """The obstacle raster in the form :func:`ring_kernel` reads.
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (rows, cols)
+        The obstacle raster.
+    range_cells : float
+        Sonar range in cells.
+
+    Returns
+    -------
+    padded : ndarray of bool, shape (rows + 2 pad, cols + 2 pad)
+        ``blocked`` with a blocked border of ``pad`` cells (wider than the range, so the
+        strip tests never read outside it).
+    masks : ndarray of uint8, shape (2, rows + 2 pad, cols + 2 pad)
+        ``[0][r, c]`` has bit ``i`` set when ``padded[r + i, c]`` is blocked, ``[1][r, c]``
+        when ``padded[r, c + i]`` is (``i < 8``; beyond the border counts as blocked): one
+        load answers "is any of these up to 3 cells across a ray blocked?".
+    pad : int
+        The border width.
+    """
+    pad = math.ceil(range_cells) + 3
+    padded = pad_blocked(blocked, pad)
+    cells = padded.astype(np.uint8)
+    masks = np.zeros((2, *cells.shape), np.uint8)
+    for i in range(8):
+        down = np.ones_like(cells)
+        down[: cells.shape[0] - i] = cells[i:]
+        masks[0] |= down << i
+        right = np.ones_like(cells)
+        right[:, : cells.shape[1] - i] = cells[:, i:]
+        masks[1] |= right << i
+    return padded, masks, pad
+
+
+@njit(cache=True)
+def _strip_skip(mask, base, sa, sb, a0, b0, da, db, t_end):  # noqa: PLR0917
+    """Conservative test of a ray against the cells along its major axis ``a``.
+
+    The ray starts at ``(a0, b0)`` (major, minor coordinates of the unpadded raster; cell
+    ``(a, b)`` has flat index ``base + a sa + b sb``) and runs to ``t_end``; ``|da| >= |db|``,
+    so it covers at most three cells across (minor axis) in each cell along. Each such strip
+    of cells (inflated by :data:`_STRIP_EPS_B`) is one ``mask`` look-up, with the minor
+    coordinate in 32.32 fixed point (integer steps, no float-to-int conversion per strip;
+    its truncation errors, < 30 units of 2**-32, are far inside the inflation), and nothing
+    waits on a comparison per cell as in the exact traversal. Returns ``-1`` if no strip
+    holds a blocked cell (the exact traversal, which only enters cells these strips cover,
+    then meets nothing before ``t_end``), else a distance before which the ray enters only
+    free cells (the entry into the first strip with a blocked cell, minus a margin), for
+    :func:`toponav.raycast.cast_ray_cell_kernel`'s ``t_skip``.
+    """
+    slope = db / da
+    ia = math.floor(a0)
+    if da > 0.0:
+        n = math.floor(a0 + t_end * da) - ia
+        bnd = ia + 1.0
+        sgn = 1
+    else:
+        n = ia - math.floor(a0 + t_end * da)
+        bnd = float(ia)
+        sgn = -1
+    idx = base + ia * sa
+    eb = _STRIP_EPS_FX
+    b_prev = np.int64(b0 * _FX_ONE)
+    if n > 0:
+        b_next = np.int64((b0 + (bnd - a0) * slope) * _FX_ONE)
+        step = np.int64(sgn * slope * _FX_ONE)
+        for k in range(n):
+            r0 = (min(b_prev, b_next) - eb) >> 32
+            span = ((max(b_prev, b_next) + eb) >> 32) - r0
+            if mask[idx + r0 * sb] & ((2 << span) - 1):
+                return max((bnd + (k - 1) * sgn - a0) / da - 2.0 * _STRIP_EPS_T, 0.0)
+            b_prev = b_next
+            b_next += step
+            idx += sgn * sa
+    b_end = np.int64((b0 + t_end * db) * _FX_ONE)
+    r0 = (min(b_prev, b_end) - eb) >> 32
+    span = ((max(b_prev, b_end) + eb) >> 32) - r0
+    if mask[idx + r0 * sb] & ((2 << span) - 1):
+        return max((bnd + (n - 1) * sgn - a0) / da - 2.0 * _STRIP_EPS_T, 0.0)
+    return -1.0
+
+
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
-    padded, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
+    padded, masks, pad, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
     cos_max_inc, res_m, noise_m, out_m,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
-    ``padded`` is the obstacle raster with a blocked one-cell border
-    (:func:`toponav.raycast.pad_blocked`); coordinates are those of the unpadded raster.
-    ``normals`` is the :func:`surface_normals` field (any other shape uses the cell faces;
-    ignored when the rule is off, ``cos_max_inc <= -1``). ``noise_m`` holds one pre-drawn
-    noise value per sonar (metres, already scaled). Results are metres from the body edge.
+    ``padded``, ``masks``, ``pad`` come from :func:`ring_raster`; coordinates are those of the
+    unpadded raster. ``normals`` is the :func:`surface_normals` field (any other shape uses the
+    cell faces; ignored when the rule is off, ``cos_max_inc <= -1``). ``noise_m`` holds one
+    pre-drawn noise value per sonar (metres, already scaled). Results are metres from the
+    body edge.
+
+    Each ray is first checked strip by strip along its major axis (:func:`_strip_skip`):
+    most rays meet nothing within the current bound and need no exact traversal; the others
+    are traversed exactly, counting without the merge the crossings the strips showed free.
+    Both give the exact traversal's result bit for bit.
     """
     range_m = range_cells * res_m
-    rows = padded.shape[0] - 2
-    cols = padded.shape[1] - 2
-    flat = padded.reshape(padded.shape[0] * padded.shape[1])
     stride = padded.shape[1]
+    rows = padded.shape[0] - 2 * pad
+    cols = stride - 2 * pad
+    flat = padded.reshape(padded.shape[0] * stride)
+    base = pad * stride + pad
+    mask_v = masks[0].reshape(flat.shape[0])  # strips across u-major rays (along v)
+    mask_u = masks[1].reshape(flat.shape[0])  # strips across v-major rays (along u)
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
     for k in range(geometry.shape[0]):
@@ -177,11 +281,16 @@ def ring_kernel(  # noqa: PLR0917
         col = math.floor(su)
         row = math.floor(sv)
         n_rays = geometry.shape[1]
-        idx = (row + 1) * stride + col + 1
         best = range_cells
-        if row < -1 or col < -1 or row > rows or col > cols or flat[idx]:
-            best = 0.0  # sensor on a blocked cell (the body touches a wall): echo at 0
+        if row < 0 or col < 0 or row >= rows or col >= cols:
+            best = 0.0  # sensor outside the raster (the body touches its edge): echo at 0
             n_rays = 1
+            idx = 0
+        else:
+            idx = (row + pad) * stride + col + pad
+            if flat[idx]:
+                best = 0.0  # sensor on a blocked cell (the body touches a wall): echo at 0
+                n_rays = 1
         frac_u = su - col
         frac_v = sv - row
         for j in range(1, n_rays):
@@ -189,9 +298,17 @@ def ring_kernel(  # noqa: PLR0917
             dy = geometry[k, j, 0] * sin_th + geometry[k, j, 1] * cos_th
             du = dx
             dv = -dy
-            # Exact traversal, bounded by the best echo so far (sphere-tracing jumps on a
-            # distance field were tried and measured slower in the paper's cramped arenas).
-            t, nu, nv = cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, du, dv, best)
+            # Bounded by the best echo so far: a ray can only matter if it beats it.
+            t_end = best + _STRIP_EPS_T
+            if abs(du) >= abs(dv):
+                t_skip = _strip_skip(mask_v, base, 1, stride, su, sv, du, dv, t_end)
+            else:
+                t_skip = _strip_skip(mask_u, base, stride, 1, sv, su, dv, du, t_end)
+            if t_skip < 0.0:
+                continue  # nothing within the bound: the traversal would return `best`
+            t, nu, nv = cast_ray_cell_kernel(
+                flat, stride, idx, frac_u, frac_v, du, dv, best, t_skip
+            )
             if t >= best:
                 continue
             if use_rule and t > 0.0:
@@ -264,8 +381,9 @@ def cast_ring(
     u, v = (float(a) for a in world.frame.world_to_image(pose.x_m, pose.y_m))
     res = world.frame.resolution_m
     out = np.empty(ring.count)
+    padded, masks, pad = ring_raster(occ, ring.range_m / res)
     ring_kernel(
-        pad_blocked(occ), normals, ring.geometry, u, v,
+        padded, masks, pad, normals, ring.geometry, u, v,
         math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
     )
