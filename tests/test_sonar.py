@@ -193,7 +193,7 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
 def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, grid_aligned):
     """A strip 'miss' means the exact cast meets nothing; a skip gives the same bits."""
     if grid_aligned:  # starts on cell edges and vertices, the rounding-sensitive cases
-        u, v = round(u * 2) / 2, round(v * 2) / 2
+        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
     padded, masks, pad = ring_raster(occ, 20.0)
     col, row = math.floor(u), math.floor(v)
     if occ[row, col]:

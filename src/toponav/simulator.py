@@ -59,6 +59,13 @@ _NOISE_BLOCK = 512
 # Layout of the parameter vector handed to the step kernel.
 _P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
 _P_RANGE, _P_COSINC = 9, 10
+# The rest of the layout: sizes and offsets of the arrays packed into the two buffers that
+# one Python call hands to the step kernel (numba's dispatch costs ~60 ns per array
+# argument: 14 arguments were ~0.85 us of each step, 6 are ~0.3 us).
+_P_COLS, _P_PAD, _P_COUNT, _P_GEOM_RAYS, _P_NORMALS = 11, 12, 13, 14, 15
+_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE = 16, 17, 18, 19, 20
+_P_O_OCC, _P_O_PADDED, _P_O_MASKS = 21, 22, 23
+_N_PARAMS = 24
 
 
 def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -187,6 +194,46 @@ def _step_kernel(  # noqa: PLR0917
     return x, y, theta, collided
 
 
+@njit(cache=True)
+def _packed_step_kernel(fbuf, bbuf, v_cmd, omega_cmd, noise_row, out):  # noqa: PLR0917
+    """:func:`_step_kernel` on the arrays packed into ``fbuf`` (float64) and ``bbuf`` (uint8).
+
+    ``fbuf`` starts with the parameter vector, whose tail gives the sizes and offsets.
+    """
+    p = fbuf[:_N_PARAMS]
+    rows = int(p[_P_ROWS])
+    cols = int(p[_P_COLS])
+    pad = int(p[_P_PAD])
+    count = int(p[_P_COUNT])
+    n_geom = int(p[_P_GEOM_RAYS])
+    n = rows * cols
+    prows = rows + 2 * pad
+    pcols = cols + 2 * pad
+    o = int(p[_P_O_STATE])
+    state = fbuf[o : o + 4]
+    o = int(p[_P_O_GEOM])
+    geometry = fbuf[o : o + count * n_geom * 2].reshape((count, n_geom, 2))
+    o = int(p[_P_O_CLEAR])
+    clear = fbuf[o : o + n].reshape((rows, cols))
+    o = int(p[_P_O_NORMALS])
+    if p[_P_NORMALS] > 0.0:
+        normals = fbuf[o : o + 2 * n].reshape((2, rows, cols))
+    else:
+        normals = fbuf[o : o + 1].reshape((1, 1, 1))
+    o = int(p[_P_O_NOISE])
+    noise = fbuf[o : o + _NOISE_BLOCK * count].reshape((_NOISE_BLOCK, count))
+    o = int(p[_P_O_OCC])
+    occ = bbuf[o : o + n].reshape((rows, cols))
+    o = int(p[_P_O_PADDED])
+    padded = bbuf[o : o + prows * pcols].reshape((prows, pcols))
+    o = int(p[_P_O_MASKS])
+    masks = bbuf[o : o + 2 * prows * pcols].reshape((2, prows, pcols))
+    return _step_kernel(
+        occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
+        noise_row, out,
+    )
+
+
 def _check_seed(seed: object) -> int | None:
     """The seed as an int (or None); anything else is named in the error."""
     if seed is None:
@@ -293,15 +340,15 @@ class Simulator:
         frame = world.frame
         res = frame.resolution_m
         self._world = world
-        self._occ = np.ascontiguousarray(world.occupied, dtype=bool)
-        self._padded, self._masks, self._pad = ring_raster(self._occ, self._ring.range_m / res)
-        self._clear = clearance_field(self._occ)
+        occ = np.ascontiguousarray(world.occupied, dtype=bool)
+        padded, masks, pad = ring_raster(occ, self._ring.range_m / res)
+        clear = clearance_field(occ)
         if self._ring.uses_incidence and self._sigma > 0:
-            self._normals = surface_normals(self._occ, sigma_cells=self._sigma)
+            normals = surface_normals(occ, sigma_cells=self._sigma)
         else:
-            self._normals = np.zeros((1, 1, 1), np.float32)
+            normals = np.zeros((1, 1, 1), np.float32)
         robot = self._robot
-        params = np.zeros(11)
+        params = np.zeros(_N_PARAMS)
         params[_P_RES] = res
         params[_P_OX], params[_P_OY] = frame.origin_xy_m
         params[_P_ROWS] = frame.rows
@@ -312,12 +359,30 @@ class Simulator:
         params[_P_DT] = self._dt_s
         params[_P_RANGE] = self._ring.range_m / res
         params[_P_COSINC] = self._ring.cos_max_incidence
-        self._params = params
-        self._kernel_args = (
-            self._occ, self._padded, self._masks, self._pad, self._clear, self._normals,
-            self._geometry, params,
-            self._state,
-        )
+        params[_P_COLS] = frame.cols
+        params[_P_PAD] = pad
+        params[_P_COUNT] = self._ring.count
+        params[_P_GEOM_RAYS] = self._geometry.shape[1]
+        params[_P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
+        # Pack (offsets in elements); the float32 normals are widened exactly.
+        floats = [params, self._state, self._geometry, clear, normals, self._noise]
+        offsets = np.cumsum([0] + [a.size for a in floats])
+        for i, key in enumerate((_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE)):
+            params[key] = offsets[i + 1]
+        fbuf = np.concatenate([a.ravel().astype(np.float64) for a in floats])
+        cells = [occ, padded, masks]
+        boffsets = np.cumsum([0] + [a.size for a in cells])
+        for i, key in enumerate((_P_O_OCC, _P_O_PADDED, _P_O_MASKS)):
+            fbuf[key] = boffsets[i]
+        bbuf = np.concatenate([a.ravel().astype(np.uint8) for a in cells])
+        self._fbuf = fbuf
+        self._bbuf = bbuf
+        # Views into the buffers: the kernel updates state and reads noise in place.
+        self._params = fbuf[:_N_PARAMS]
+        self._state = fbuf[offsets[1] : offsets[1] + 4]
+        self._noise = fbuf[offsets[5] : offsets[6]].reshape(self._noise.shape)
+        self._occ = bbuf[: occ.size].reshape(occ.shape)
+        self._clear = fbuf[offsets[3] : offsets[4]].reshape(clear.shape)
 
     def replace_world(self, world: World) -> None:
         """Swap the ground truth for one with the same frame (a door closes mid-run).
@@ -386,14 +451,15 @@ class Simulator:
         ranges = np.empty(self._ring.count)
         row = self._noise_row_index()  # may redraw self._noise: take the row first
         # A zero command scans at the start without moving (same kernel as every step).
-        _step_kernel(*self._kernel_args, 0.0, 0.0, self._noise, row, ranges)
+        _packed_step_kernel(self._fbuf, self._bbuf, 0.0, 0.0, row, ranges)
         self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
 
     def _noise_row_index(self) -> int:
         if self._noise_row >= _NOISE_BLOCK:
             if self._ring.noise_std_m > 0:
-                self._noise = self._rng.standard_normal(self._noise.shape)
+                # Written in place: the kernel reads the block from its packed buffer.
+                self._noise[...] = self._rng.standard_normal(self._noise.shape)
                 self._noise *= self._ring.noise_std_m
             self._noise_row = 0
         row = self._noise_row
@@ -425,9 +491,7 @@ class Simulator:
         else:
             self._noise_row = row + 1
         ranges = np.empty(self._count)
-        x, y, theta, collided = _step_kernel(
-            *self._kernel_args, v, omega, self._noise, row, ranges
-        )
+        x, y, theta, collided = _packed_step_kernel(self._fbuf, self._bbuf, v, omega, row, ranges)
         self._steps = steps = self._steps + 1
         if collided:
             self.collisions += 1
