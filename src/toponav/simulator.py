@@ -55,6 +55,7 @@ _SUBSTEP_CELLS = 0.25
 _CONTACT_MARGIN_CELLS = 1e-9
 _BISECTIONS = 30
 _NOISE_BLOCK = 512
+_np_empty = np.empty
 
 # Layout of the parameter vector handed to the step kernel.
 _P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
@@ -105,12 +106,14 @@ def _disc_is_clear(occ, clear, u, v, radius):
     need2 = need * need
     for r in range(math.floor(v - need), math.floor(v + need) + 1):
         dv = v - min(max(v, r), r + 1.0)
+        dv2 = dv * dv
+        row_out = r < 0 or r >= rows
         for c in range(math.floor(u - need), math.floor(u + need) + 1):
-            du = u - min(max(u, c), c + 1.0)
-            if du * du + dv * dv < need2 and (
-                r < 0 or c < 0 or r >= rows or c >= cols or occ[r, c]
-            ):
-                return False
+            # Occupancy first: most cells near the disc are free and need no distance.
+            if row_out or c < 0 or c >= cols or occ[r, c]:
+                du = u - min(max(u, c), c + 1.0)
+                if du * du + dv2 < need2:
+                    return False
     return True
 
 
@@ -255,12 +258,19 @@ if _plain_frozen(Pose) and _plain_frozen(Observation):
 
     def _new_pose(x: float, y: float, theta: float) -> Pose:
         pose = _object_new(Pose)
-        pose.__dict__.update(x_m=x, y_m=y, theta_rad=theta)
+        d = pose.__dict__  # item stores: ~50 ns cheaper than update(**kwargs)
+        d["x_m"] = x
+        d["y_m"] = y
+        d["theta_rad"] = theta
         return pose
 
     def _new_observation(t_s: float, pose: Pose, ranges, collided: bool) -> Observation:
         obs = _object_new(Observation)
-        obs.__dict__.update(t_s=t_s, pose=pose, ranges_m=ranges, collided=collided)
+        d = obs.__dict__
+        d["t_s"] = t_s
+        d["pose"] = pose
+        d["ranges_m"] = ranges
+        d["collided"] = collided
         return obs
 
 else:  # pragma: no cover - only if the value types gain validation or slots
@@ -481,7 +491,8 @@ class Simulator:
         """
         v = float(command.v_mps)
         omega = float(command.omega_radps)
-        if not (math.isfinite(v) and math.isfinite(omega)):
+        # One test for both (x * 0 is nan for inf and nan); this method is the hot path.
+        if v * 0.0 + omega * 0.0 != 0.0:
             raise InvalidParameterError(f"command must be finite, got {command}")
         if self._pose is None:
             self._require_reset()
@@ -490,7 +501,7 @@ class Simulator:
             row = self._noise_row_index()
         else:
             self._noise_row = row + 1
-        ranges = np.empty(self._count)
+        ranges = _np_empty(self._count)
         x, y, theta, collided = _packed_step_kernel(self._fbuf, self._bbuf, v, omega, row, ranges)
         self._steps = steps = self._steps + 1
         if collided:
