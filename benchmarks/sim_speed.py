@@ -29,7 +29,7 @@ import numpy as np
 
 from toponav.robot import load_robot
 from toponav.simulator import Simulator
-from toponav.sonar import SonarRing, ring_kernel, ring_raster, surface_normals
+from toponav.sonar import SonarRing, free_range_table, ring_kernel, ring_raster, surface_normals
 from toponav.types import Command
 from toponav.world import arena_names, load_world
 from toponav.world.reachability import sample_start_pose
@@ -97,6 +97,8 @@ def time_arena(name, steps, repeats, robot):
     ring = SonarRing.from_robot(robot)
     occ = np.ascontiguousarray(world.occupied)
     padded, masks, pad = ring_raster(occ, ring.range_m / res)
+    table = free_range_table(occ, ring.range_m / res)
+    angles = ring.ray_angles()
     normals = surface_normals(occ)
     geometry = np.ascontiguousarray(ring.geometry)
     rows = world.frame.rows
@@ -105,15 +107,15 @@ def time_arena(name, steps, repeats, robot):
     out = np.empty(ring.count)
     body = robot.body_radius_m / res
     rng_cells = ring.range_m / res
-    image = [((x - ox) / res, rows - (y - oy) / res, math.cos(th), math.sin(th))
+    image = [((x - ox) / res, rows - (y - oy) / res, math.cos(th), math.sin(th), th)
              for x, y, th in poses]
 
     ring_times = []
     for _ in range(repeats):
         t0 = time.process_time()
-        for u, v, c, s in image:
+        for u, v, c, s, th in image:
             ring_kernel(padded, masks, pad, normals, geometry, u, v, c, s, body, rng_cells,
-                        ring.cos_max_incidence, res, noise, out)
+                        ring.cos_max_incidence, res, noise, out, th, angles, table)
         ring_times.append((time.process_time() - t0) / len(image))
 
     naive_poses = poses[:: max(1, len(poses) // 1000)]

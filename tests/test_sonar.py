@@ -14,7 +14,16 @@ from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.raycast import cast_ray_cell_kernel, first_hit_distance
 from toponav.robot import load_robot
-from toponav.sonar import _strip_skip, cast_ring, ring_raster, surface_normals
+from toponav.sonar import (
+    FREE_BINS,
+    SonarRing,
+    _strip_skip,
+    cast_ring,
+    free_range_table,
+    ring_kernel,
+    ring_raster,
+    surface_normals,
+)
 from toponav.types import Pose
 from toponav.world.core import World
 
@@ -214,3 +223,63 @@ def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, g
         assert skip <= t_end + 1e-12
         fast = cast_ray_cell_kernel(flat, stride, idx, u - col, v - row, du, dv, t_end, skip)
         assert fast == exact  # bit for bit, normal included
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    occ=worlds,
+    u=st.floats(0.0, 39.999),
+    v=st.floats(0.0, 39.999),
+    angle=st.floats(-math.pi, math.pi),
+    snap=st.sampled_from(["none", "start", "angle", "both"]),
+)
+def test_free_range_table_is_a_lower_bound_of_the_exact_cast(occ, u, v, angle, snap):
+    """No ray from a cell within a direction bin meets a wall before the table says."""
+    if snap in {"start", "both"}:  # cell edges and vertices
+        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
+    if snap in {"angle", "both"}:  # bin edges, which include the axes and diagonals
+        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
+    col, row = math.floor(u), math.floor(v)
+    if occ[row, col]:
+        return
+    table = free_range_table(occ, 15.0)
+    b = math.floor(angle * FREE_BINS / (2 * math.pi)) & (FREE_BINS - 1)
+    bound = table[(row * 40 + col) * FREE_BINS + b] / 8
+    exact = first_hit_distance(occ, u, v, math.cos(angle), -math.sin(angle), 40.0)
+    assert bound <= exact
+    assert bound <= 16.0
+
+
+def test_free_range_table_is_useful_in_the_open():
+    occ = _box(60)
+    table = free_range_table(occ, 15.0).reshape(60, 60, FREE_BINS)
+    assert (table[30, 30] == 16 * 8).all()  # free well beyond the range in every direction
+    # Beside the left wall (free side at u = 2): rays leaving it are free, rays into it not.
+    assert table[30, 2, 0] == 16 * 8
+    assert table[30, 2, FREE_BINS // 2] == 0
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    occ=worlds,
+    u=st.floats(4.0, 36.0),
+    v=st.floats(4.0, 36.0),
+    theta=st.floats(-math.pi, math.pi),
+)
+def test_ring_with_table_equals_ring_without(occ, u, v, theta):
+    """The free-range table and strip tests only skip work: same ranges bit for bit."""
+    robot = KHEPERA  # incidence rule on
+    ring = SonarRing.from_robot(robot)
+    padded, masks, pad = ring_raster(occ, ring.range_m / RES)
+    normals = surface_normals(occ)
+    noise = np.random.default_rng(0).standard_normal(ring.count) * 0.002
+    outs = []
+    for table in (np.zeros(0, np.uint8), free_range_table(occ, ring.range_m / RES)):
+        out = np.empty(ring.count)
+        ring_kernel(
+            padded, masks, pad, normals, ring.geometry, u, v, math.cos(theta), math.sin(theta),
+            robot.body_radius_m / RES, ring.range_m / RES, ring.cos_max_incidence, RES, noise,
+            out, theta, ring.ray_angles(), table,
+        )
+        outs.append(out.tobytes())
+    assert outs[0] == outs[1]

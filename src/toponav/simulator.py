@@ -40,6 +40,7 @@ from toponav.robot import RobotSpec, load_robot
 from toponav.sonar import (
     DEFAULT_NORMAL_SIGMA_CELLS,
     SonarRing,
+    free_range_table,
     ring_kernel,
     ring_raster,
     surface_normals,
@@ -66,7 +67,12 @@ _P_RANGE, _P_COSINC = 9, 10
 _P_COLS, _P_PAD, _P_COUNT, _P_GEOM_RAYS, _P_NORMALS = 11, 12, 13, 14, 15
 _P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE = 16, 17, 18, 19, 20
 _P_O_OCC, _P_O_PADDED, _P_O_MASKS = 21, 22, 23
-_N_PARAMS = 24
+_P_O_ANGLES, _P_O_TABLE, _P_TABLE_SIZE = 24, 25, 26
+_N_PARAMS = 27
+#: Longest sonar range (cells) for which the free-range table is built (its entries are
+#: bytes and its size grows with the map; longer ranges use the strip tests alone).
+_TABLE_MAX_RANGE_CELLS = 30.0
+_TABLE_MAX_CELLS = 1_000_000
 
 
 def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -129,7 +135,7 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 @njit(cache=True)
 def _step_kernel(  # noqa: PLR0917
     occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
-    noise_row, out,
+    noise_row, out, ray_angles, free_table,
 ):
     """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
 
@@ -192,7 +198,7 @@ def _step_kernel(  # noqa: PLR0917
     ring_kernel(
         padded, masks, pad, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
         math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
-        res, noise[noise_row], out,
+        res, noise[noise_row], out, theta, ray_angles, free_table,
     )
     return x, y, theta, collided
 
@@ -231,9 +237,13 @@ def _packed_step_kernel(fbuf, bbuf, v_cmd, omega_cmd, noise_row, out):  # noqa: 
     padded = bbuf[o : o + prows * pcols].reshape((prows, pcols))
     o = int(p[_P_O_MASKS])
     masks = bbuf[o : o + 2 * prows * pcols].reshape((2, prows, pcols))
+    o = int(p[_P_O_ANGLES])
+    ray_angles = fbuf[o : o + count * (n_geom - 1)].reshape((count, n_geom - 1))
+    o = int(p[_P_O_TABLE])
+    free_table = bbuf[o : o + int(p[_P_TABLE_SIZE])]
     return _step_kernel(
         occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
-        noise_row, out,
+        noise_row, out, ray_angles, free_table,
     )
 
 
@@ -375,14 +385,24 @@ class Simulator:
         params[_P_GEOM_RAYS] = self._geometry.shape[1]
         params[_P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
         # Pack (offsets in elements); the float32 normals are widened exactly.
-        floats = [params, self._state, self._geometry, clear, normals, self._noise]
+        range_cells = self._ring.range_m / res
+        if range_cells <= _TABLE_MAX_RANGE_CELLS and occ.size <= _TABLE_MAX_CELLS:
+            table = free_range_table(occ, range_cells)
+        else:
+            table = np.zeros(0, np.uint8)
+        params[_P_TABLE_SIZE] = table.size
+        floats = [
+            params, self._state, self._geometry, clear, normals, self._noise,
+            self._ring.ray_angles(),
+        ]
         offsets = np.cumsum([0] + [a.size for a in floats])
-        for i, key in enumerate((_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE)):
+        keys = (_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE, _P_O_ANGLES)
+        for i, key in enumerate(keys):
             params[key] = offsets[i + 1]
         fbuf = np.concatenate([a.ravel().astype(np.float64) for a in floats])
-        cells = [occ, padded, masks]
+        cells = [occ, padded, masks, table]
         boffsets = np.cumsum([0] + [a.size for a in cells])
-        for i, key in enumerate((_P_O_OCC, _P_O_PADDED, _P_O_MASKS)):
+        for i, key in enumerate((_P_O_OCC, _P_O_PADDED, _P_O_MASKS, _P_O_TABLE)):
             fbuf[key] = boffsets[i]
         bbuf = np.concatenate([a.ravel().astype(np.uint8) for a in cells])
         self._fbuf = fbuf

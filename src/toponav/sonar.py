@@ -43,8 +43,10 @@ from toponav.world.core import World
 
 __all__ = [
     "DEFAULT_NORMAL_SIGMA_CELLS",
+    "FREE_BINS",
     "SonarRing",
     "cast_ring",
+    "free_range_table",
     "ring_kernel",
     "ring_raster",
     "surface_normals",
@@ -141,6 +143,13 @@ class SonarRing:
     def count(self) -> int:
         """Number of sonars."""
         return int(self.geometry.shape[0])
+
+    def ray_angles(self) -> NDArray[np.float64]:
+        """World angle of each ray relative to the heading, shape ``(count, rays_per_cone)``.
+
+        From the unit vectors (within an ulp or two of the angles they were made from).
+        """
+        return np.ascontiguousarray(np.arctan2(self.geometry[:, 1:, 1], self.geometry[:, 1:, 0]))
 
     @property
     def uses_incidence(self) -> bool:
@@ -243,10 +252,104 @@ def _strip_skip(mask, base, sa, sb, a0, b0, da, db, t_end):  # noqa: PLR0917
     return -1.0
 
 
+#: Direction bins of :func:`free_range_table` (a power of two: the kernel masks the index).
+FREE_BINS = 64
+#: The table's distance unit (cells): entries are floors of distances in eighths of a cell.
+_FREE_UNIT = 0.125
+#: Angular inflation (rad) of each direction interval: covers the rounding between a ray's
+#: angle ``theta + mount + offset`` and its rotated unit vector (~1e-15 rad) many times over.
+_FREE_EPS_RAD = 1e-6
+
+
+def _offset_table(reach_cells: float) -> NDArray[np.float64]:
+    """Rows ``(dv, du, first_bin, n_bins, dist)`` for every cell offset within ``reach``."""
+    k = math.ceil(reach_cells) + 1
+    width = 2.0 * math.pi / FREE_BINS
+    rows = []
+    for dv in range(-k, k + 1):
+        for du in range(-k, k + 1):
+            if du == 0 and dv == 0:
+                continue
+            # The offset cell's square minus the start cell's: a 2 x 2 square around (du, dv).
+            dist = math.hypot(max(abs(du) - 1, 0), max(abs(dv) - 1, 0))
+            if dist > reach_cells:
+                continue
+            centre = math.atan2(-dv, du)  # world angle of image offset (du, dv)
+            rel = [
+                math.remainder(math.atan2(-(dv + cv), du + cu) - centre, 2.0 * math.pi)
+                for cu in (-1, 1)
+                for cv in (-1, 1)
+                if (du + cu, dv + cv) != (0, 0)
+            ]
+            lo = math.floor((centre + min(rel) - _FREE_EPS_RAD) / width)
+            hi = math.floor((centre + max(rel) + _FREE_EPS_RAD) / width)
+            rows.append((dv, du, lo, hi - lo + 1, dist))
+    return np.array(rows, dtype=np.float64)
+
+
+@njit(cache=True)
+def _fill_free_range(padded1, offsets, cap, out):
+    rows = padded1.shape[0] - 2
+    cols = padded1.shape[1] - 2
+    for r in range(padded1.shape[0]):
+        for c in range(padded1.shape[1]):
+            if not padded1[r, c]:
+                continue
+            inner = True  # a blocked cell with no free neighbour is never touched first
+            for rr in range(max(r - 1, 0), min(r + 2, padded1.shape[0])):
+                for cc in range(max(c - 1, 0), min(c + 2, padded1.shape[1])):
+                    if not padded1[rr, cc]:
+                        inner = False
+            if inner:
+                continue
+            for i in range(offsets.shape[0]):
+                row = r - 1 - int(offsets[i, 0])
+                col = c - 1 - int(offsets[i, 1])
+                if row < 0 or col < 0 or row >= rows or col >= cols or padded1[row + 1, col + 1]:
+                    continue
+                q = min(cap, max(0, math.floor((offsets[i, 4] - 1e-6) / _FREE_UNIT)))
+                first = int(offsets[i, 2])
+                base = (row * cols + col) * FREE_BINS
+                for b in range(first, first + int(offsets[i, 3])):
+                    j = base + (b & (FREE_BINS - 1))
+                    out[j] = min(out[j], q)
+
+
+def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
+    """Per cell and direction bin, a lower bound of the free distance along any ray.
+
+    Entry ``[(r * cols + c) * FREE_BINS + b]`` bounds (in eighths of a cell, rounded down)
+    the distance at which any ray starting anywhere in free cell ``(r, c)`` with a world
+    angle in bin ``b`` (width ``2 pi / FREE_BINS``, inflated by :data:`_FREE_EPS_RAD`) first
+    touches a blocked closed square (outside the raster counts as blocked). Blocked cells
+    farther than ``range_cells + 1`` are ignored (the ring never looks that far). A blocked
+    square is touched along a direction only if the direction lies in the angles of its
+    square minus the start square, at no less than their distance: sign-exact for the 8
+    neighbours (so a sensor beside a wall still gets a bound for rays leaving it).
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (rows, cols)
+    range_cells : float
+        Sonar range in cells (at most 30: the entries are bytes).
+
+    Returns
+    -------
+    ndarray of uint8, shape (rows * cols * FREE_BINS,)
+    """
+    reach = float(range_cells) + 1.0
+    if reach * 8 > 254:
+        raise InvalidParameterError(f"range_cells must be <= 30, got {range_cells}")
+    cap = math.floor(reach / _FREE_UNIT)
+    out = np.full(blocked.size * FREE_BINS, cap, np.uint8)
+    _fill_free_range(pad_blocked(blocked), _offset_table(reach), cap, out)
+    return out
+
+
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
     padded, masks, pad, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
-    cos_max_inc, res_m, noise_m, out_m,
+    cos_max_inc, res_m, noise_m, out_m, theta, ray_angles, free_table,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
@@ -256,7 +359,10 @@ def ring_kernel(  # noqa: PLR0917
     pre-drawn noise value per sonar (metres, already scaled). Results are metres from the
     body edge.
 
-    Each ray is first checked strip by strip along its major axis (:func:`_strip_skip`):
+    ``free_table`` is a :func:`free_range_table` of the raster (empty: not used), looked up
+    with the ray's world angle ``theta + ray_angles[k, j]`` (within 1e-15 rad of its unit
+    vector): a ray whose free distance there already reaches the bound needs nothing else.
+    The remaining rays are checked strip by strip along its major axis (:func:`_strip_skip`):
     most rays meet nothing within the current bound and need no exact traversal; the others
     are traversed exactly, counting without the merge the crossings the strips showed free.
     Both give the exact traversal's result bit for bit.
@@ -271,6 +377,8 @@ def ring_kernel(  # noqa: PLR0917
     mask_u = masks[1].reshape(flat.shape[0])  # strips across v-major rays (along u)
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
+    use_table = free_table.shape[0] == rows * cols * FREE_BINS
+    bin_scale = FREE_BINS / (2.0 * math.pi)
     for k in range(geometry.shape[0]):
         # World heading (cos, sin) -> image direction (cos, -sin).
         mx = geometry[k, 0, 0] * cos_th - geometry[k, 0, 1] * sin_th
@@ -293,12 +401,17 @@ def ring_kernel(  # noqa: PLR0917
                 n_rays = 1
         frac_u = su - col
         frac_v = sv - row
+        cell_bins = (row * cols + col) * FREE_BINS
         for j in range(1, n_rays):
             dx = geometry[k, j, 0] * cos_th - geometry[k, j, 1] * sin_th
             dy = geometry[k, j, 0] * sin_th + geometry[k, j, 1] * cos_th
             du = dx
             dv = -dy
             # Bounded by the best echo so far: a ray can only matter if it beats it.
+            if use_table:
+                b = math.floor((theta + ray_angles[k, j - 1]) * bin_scale) & (FREE_BINS - 1)
+                if free_table[cell_bins + b] * _FREE_UNIT >= best + 1e-6:
+                    continue  # free beyond the bound: the traversal would return `best`
             t_end = best + _STRIP_EPS_T
             if abs(du) >= abs(dv):
                 t_skip = _strip_skip(mask_v, base, 1, stride, su, sv, du, dv, t_end)
@@ -386,5 +499,6 @@ def cast_ring(
         padded, masks, pad, normals, ring.geometry, u, v,
         math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
+        pose.theta_rad, ring.ray_angles(), np.zeros(0, np.uint8),
     )
     return out
