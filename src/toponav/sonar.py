@@ -361,8 +361,9 @@ def ring_kernel(  # noqa: PLR0917
 
     ``free_table`` is a :func:`free_range_table` of the raster (empty: not used), looked up
     with the ray's world angle ``theta + ray_angles[k, j]`` (within 1e-15 rad of its unit
-    vector): a ray whose free distance there already reaches the bound needs nothing else.
-    The remaining rays are checked strip by strip along its major axis (:func:`_strip_skip`):
+    vector): a ray whose free distance there already reaches the bound needs nothing else,
+    the others are traversed exactly from there on. Without a table, rays are checked strip
+    by strip along their major axis (:func:`_strip_skip`):
     most rays meet nothing within the current bound and need no exact traversal; the others
     are traversed exactly, counting without the merge the crossings the strips showed free.
     Both give the exact traversal's result bit for bit.
@@ -409,16 +410,20 @@ def ring_kernel(  # noqa: PLR0917
             dv = -dy
             # Bounded by the best echo so far: a ray can only matter if it beats it.
             if use_table:
+                # Free up to t_skip: past the bound the traversal would return `best`;
+                # short of it the traversal counts its way to t_skip without the merge.
                 b = math.floor((theta + ray_angles[k, j - 1]) * bin_scale) & (FREE_BINS - 1)
-                if free_table[cell_bins + b] * _FREE_UNIT >= best + 1e-6:
-                    continue  # free beyond the bound: the traversal would return `best`
-            t_end = best + _STRIP_EPS_T
-            if abs(du) >= abs(dv):
-                t_skip = _strip_skip(mask_v, base, 1, stride, su, sv, du, dv, t_end)
+                t_skip = free_table[cell_bins + b] * _FREE_UNIT
+                if t_skip >= best + 1e-6:
+                    continue
             else:
-                t_skip = _strip_skip(mask_u, base, stride, 1, sv, su, dv, du, t_end)
-            if t_skip < 0.0:
-                continue  # nothing within the bound: the traversal would return `best`
+                t_end = best + _STRIP_EPS_T
+                if abs(du) >= abs(dv):
+                    t_skip = _strip_skip(mask_v, base, 1, stride, su, sv, du, dv, t_end)
+                else:
+                    t_skip = _strip_skip(mask_u, base, stride, 1, sv, su, dv, du, t_end)
+                if t_skip < 0.0:
+                    continue  # nothing within the bound: the traversal would return `best`
             t, nu, nv = cast_ray_cell_kernel(
                 flat, stride, idx, frac_u, frac_v, du, dv, best, t_skip
             )
