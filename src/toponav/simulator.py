@@ -261,10 +261,12 @@ def _plain_frozen(cls: type) -> bool:
     return not hasattr(cls, "__post_init__") and not hasattr(cls, "__slots__")
 
 
-if _plain_frozen(Pose) and _plain_frozen(Observation):
+_FAST_VALUES = _plain_frozen(Pose) and _plain_frozen(Observation)
+_object_new = object.__new__
+
+if _FAST_VALUES:
     # The frozen-dataclass __init__ (one object.__setattr__ per field) costs about a
     # microsecond per step, ~10 % of a whole step; filling __dict__ makes identical values.
-    _object_new = object.__new__
 
     def _new_pose(x: float, y: float, theta: float) -> Pose:
         pose = _object_new(Pose)
@@ -526,6 +528,20 @@ class Simulator:
         self._steps = steps = self._steps + 1
         if collided:
             self.collisions += 1
+        if _FAST_VALUES:  # _new_pose / _new_observation inlined: ~0.1 us per step
+            pose = _object_new(Pose)
+            d = pose.__dict__
+            d["x_m"] = x
+            d["y_m"] = y
+            d["theta_rad"] = theta
+            obs = _object_new(Observation)
+            d = obs.__dict__
+            d["t_s"] = steps * self._dt_s
+            d["pose"] = pose
+            d["ranges_m"] = ranges
+            d["collided"] = collided
+            self._pose = pose
+            return obs
         self._pose = pose = _new_pose(x, y, theta)
         return _new_observation(steps * self._dt_s, pose, ranges, collided)
 
