@@ -27,9 +27,10 @@ import time
 
 import numpy as np
 
+from toponav.ray_bounds import free_range_table, ring_raster
 from toponav.robot import load_robot
 from toponav.simulator import Simulator
-from toponav.sonar import SonarRing, free_range_table, ring_kernel, ring_raster, surface_normals
+from toponav.sonar import SonarRing, ring_kernel, surface_normals
 from toponav.types import Command
 from toponav.world import arena_names, load_world
 from toponav.world.reachability import sample_start_pose

@@ -12,18 +12,10 @@ from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
-from toponav.raycast import cast_ray_cell_kernel, first_hit_distance
+from toponav.ray_bounds import free_range_table, ring_raster
+from toponav.raycast import first_hit_distance
 from toponav.robot import load_robot
-from toponav.sonar import (
-    FREE_BINS,
-    SonarRing,
-    _strip_skip,
-    cast_ring,
-    free_range_table,
-    ring_kernel,
-    ring_raster,
-    surface_normals,
-)
+from toponav.sonar import SonarRing, cast_ring, ring_kernel, surface_normals
 from toponav.types import Pose
 from toponav.world.core import World
 
@@ -188,75 +180,6 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
             for o in spec.ray_offsets_rad()
         )
         assert ranges[k] == pytest.approx(best * RES, abs=1e-9)
-
-
-@settings(max_examples=400, deadline=None)
-@given(
-    occ=worlds,
-    u=st.floats(0.0, 39.999),
-    v=st.floats(0.0, 39.999),
-    angle=st.floats(-math.pi, math.pi),
-    t_end=st.floats(0.0, 20.0),
-    grid_aligned=st.booleans(),
-)
-def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, grid_aligned):
-    """A strip 'miss' means the exact cast meets nothing; a skip gives the same bits."""
-    if grid_aligned:  # starts on cell edges and vertices, the rounding-sensitive cases
-        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
-    padded, masks, pad = ring_raster(occ, 20.0)
-    col, row = math.floor(u), math.floor(v)
-    if occ[row, col]:
-        return
-    du, dv = math.cos(angle), math.sin(angle)
-    stride = padded.shape[1]
-    flat = padded.reshape(-1)
-    base = pad * stride + pad
-    idx = base + row * stride + col
-    if abs(du) >= abs(dv):
-        skip = _strip_skip(masks[0].reshape(-1), base, 1, stride, u, v, du, dv, t_end + 1e-7)
-    else:
-        skip = _strip_skip(masks[1].reshape(-1), base, stride, 1, v, u, dv, du, t_end + 1e-7)
-    exact = cast_ray_cell_kernel(flat, stride, idx, u - col, v - row, du, dv, t_end, 0.0)
-    if skip < 0:
-        assert exact == (t_end, 0.0, 0.0)
-    else:
-        assert skip <= t_end + 1e-12
-        fast = cast_ray_cell_kernel(flat, stride, idx, u - col, v - row, du, dv, t_end, skip)
-        assert fast == exact  # bit for bit, normal included
-
-
-@settings(max_examples=400, deadline=None)
-@given(
-    occ=worlds,
-    u=st.floats(0.0, 39.999),
-    v=st.floats(0.0, 39.999),
-    angle=st.floats(-math.pi, math.pi),
-    snap=st.sampled_from(["none", "start", "angle", "both"]),
-)
-def test_free_range_table_is_a_lower_bound_of_the_exact_cast(occ, u, v, angle, snap):
-    """No ray from a cell within a direction bin meets a wall before the table says."""
-    if snap in {"start", "both"}:  # cell edges and vertices
-        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
-    if snap in {"angle", "both"}:  # bin edges, which include the axes and diagonals
-        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
-    col, row = math.floor(u), math.floor(v)
-    if occ[row, col]:
-        return
-    table = free_range_table(occ, 15.0)
-    b = math.floor(angle * FREE_BINS / (2 * math.pi)) & (FREE_BINS - 1)
-    bound = table[(row * 40 + col) * FREE_BINS + b] / 8
-    exact = first_hit_distance(occ, u, v, math.cos(angle), -math.sin(angle), 40.0)
-    assert bound <= exact
-    assert bound <= 16.0
-
-
-def test_free_range_table_is_useful_in_the_open():
-    occ = _box(60)
-    table = free_range_table(occ, 15.0).reshape(60, 60, FREE_BINS)
-    assert (table[30, 30] == 16 * 8).all()  # free well beyond the range in every direction
-    # Beside the left wall (free side at u = 2): rays leaving it are free, rays into it not.
-    assert table[30, 2, 0] == 16 * 8
-    assert table[30, 2, FREE_BINS // 2] == 0
 
 
 @settings(max_examples=150, deadline=None)

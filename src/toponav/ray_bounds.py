@@ -1,0 +1,216 @@
+"""Ray bounds for the sonar ring: cheap, conservative answers to "what can this ray meet?".
+
+The ring (:mod:`toponav.sonar`) casts 120 rays per scan and most of them meet nothing within
+the current echo bound. Two structures, built once per world, settle those rays without the
+exact Amanatides-Woo traversal (whose per-cell merge branch is mispredicted often), or let the
+traversal start counting from a distance known to be free:
+
+- :func:`free_range_table`: per cell and direction bin, a lower bound of the distance to the
+  first blocked square any ray from that cell in that bin can touch (one byte look-up);
+- :func:`ring_raster` and :func:`_strip_skip`: strip-by-strip tests along a ray's major axis,
+  one mask look-up per cell along (for ranges too long for the table).
+
+Both are conservative by margins (1e-6 cells, 1e-6 rad) far above the traversal's rounding
+(~1e-13 cells), so the ring's results are the exact traversal's, bit for bit (tested).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from toponav.errors import InvalidParameterError
+from toponav.raycast import pad_blocked
+
+__all__ = ["FREE_BINS", "free_range_table", "ring_raster"]
+
+#: Extension (cells along the ray) of each strip test beyond the echo bound: covers the
+#: rounding of the traversal's crossing times (~1e-13 cells) many times over.
+_STRIP_EPS_T = 1e-7
+#: Inflation (cells) of each strip's cross-axis extent, for the same reason, in the
+#: 32.32 fixed point of :func:`_strip_skip` (about 1e-6 cells).
+_FX_ONE = 4294967296.0
+_STRIP_EPS_FX = 4400
+
+
+def ring_raster(
+    blocked: NDArray[np.bool_], range_cells: float
+) -> tuple[NDArray[np.bool_], NDArray[np.uint8], int]:
+    """The obstacle raster in the form :func:`ring_kernel` reads.
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (rows, cols)
+        The obstacle raster.
+    range_cells : float
+        Sonar range in cells.
+
+    Returns
+    -------
+    padded : ndarray of bool, shape (rows + 2 pad, cols + 2 pad)
+        ``blocked`` with a blocked border of ``pad`` cells (wider than the range, so the
+        strip tests never read outside it).
+    masks : ndarray of uint8, shape (2, rows + 2 pad, cols + 2 pad)
+        ``[0][r, c]`` has bit ``i`` set when ``padded[r + i, c]`` is blocked, ``[1][r, c]``
+        when ``padded[r, c + i]`` is (``i < 8``; beyond the border counts as blocked): one
+        load answers "is any of these up to 3 cells across a ray blocked?".
+    pad : int
+        The border width.
+    """
+    pad = math.ceil(range_cells) + 3
+    padded = pad_blocked(blocked, pad)
+    cells = padded.astype(np.uint8)
+    masks = np.zeros((2, *cells.shape), np.uint8)
+    for i in range(8):
+        down = np.ones_like(cells)
+        down[: cells.shape[0] - i] = cells[i:]
+        masks[0] |= down << i
+        right = np.ones_like(cells)
+        right[:, : cells.shape[1] - i] = cells[:, i:]
+        masks[1] |= right << i
+    return padded, masks, pad
+
+
+@njit(cache=True)
+def _strip_skip(mask, base, sa, sb, a0, b0, da, db, t_end):  # noqa: PLR0917
+    """Conservative test of a ray against the cells along its major axis ``a``.
+
+    The ray starts at ``(a0, b0)`` (major, minor coordinates of the unpadded raster; cell
+    ``(a, b)`` has flat index ``base + a sa + b sb``) and runs to ``t_end``; ``|da| >= |db|``,
+    so it covers at most three cells across (minor axis) in each cell along. Each such strip
+    of cells (inflated by :data:`_STRIP_EPS_B`) is one ``mask`` look-up, with the minor
+    coordinate in 32.32 fixed point (integer steps, no float-to-int conversion per strip;
+    its truncation errors, < 30 units of 2**-32, are far inside the inflation), and nothing
+    waits on a comparison per cell as in the exact traversal. Returns ``-1`` if no strip
+    holds a blocked cell (the exact traversal, which only enters cells these strips cover,
+    then meets nothing before ``t_end``), else a distance before which the ray enters only
+    free cells (the entry into the first strip with a blocked cell, minus a margin), for
+    :func:`toponav.raycast.cast_ray_cell_kernel`'s ``t_skip``.
+    """
+    slope = db / da
+    ia = math.floor(a0)
+    if da > 0.0:
+        n = math.floor(a0 + t_end * da) - ia
+        bnd = ia + 1.0
+        sgn = 1
+    else:
+        n = ia - math.floor(a0 + t_end * da)
+        bnd = float(ia)
+        sgn = -1
+    idx = base + ia * sa
+    eb = _STRIP_EPS_FX
+    b_prev = np.int64(b0 * _FX_ONE)
+    if n > 0:
+        b_next = np.int64((b0 + (bnd - a0) * slope) * _FX_ONE)
+        step = np.int64(sgn * slope * _FX_ONE)
+        for k in range(n):
+            r0 = (min(b_prev, b_next) - eb) >> 32
+            span = ((max(b_prev, b_next) + eb) >> 32) - r0
+            if mask[idx + r0 * sb] & ((2 << span) - 1):
+                return max((bnd + (k - 1) * sgn - a0) / da - 2.0 * _STRIP_EPS_T, 0.0)
+            b_prev = b_next
+            b_next += step
+            idx += sgn * sa
+    b_end = np.int64((b0 + t_end * db) * _FX_ONE)
+    r0 = (min(b_prev, b_end) - eb) >> 32
+    span = ((max(b_prev, b_end) + eb) >> 32) - r0
+    if mask[idx + r0 * sb] & ((2 << span) - 1):
+        return max((bnd + (n - 1) * sgn - a0) / da - 2.0 * _STRIP_EPS_T, 0.0)
+    return -1.0
+
+
+#: Direction bins of :func:`free_range_table` (a power of two: the kernel masks the index).
+FREE_BINS = 64
+#: The table's distance unit (cells): entries are floors of distances in eighths of a cell.
+_FREE_UNIT = 0.125
+#: Angular inflation (rad) of each direction interval: covers the rounding between a ray's
+#: angle ``theta + mount + offset`` and its rotated unit vector (~1e-15 rad) many times over.
+_FREE_EPS_RAD = 1e-6
+
+
+def _offset_table(reach_cells: float) -> NDArray[np.float64]:
+    """Rows ``(dv, du, first_bin, n_bins, dist)`` for every cell offset within ``reach``."""
+    k = math.ceil(reach_cells) + 1
+    width = 2.0 * math.pi / FREE_BINS
+    rows = []
+    for dv in range(-k, k + 1):
+        for du in range(-k, k + 1):
+            if du == 0 and dv == 0:
+                continue
+            # The offset cell's square minus the start cell's: a 2 x 2 square around (du, dv).
+            dist = math.hypot(max(abs(du) - 1, 0), max(abs(dv) - 1, 0))
+            if dist > reach_cells:
+                continue
+            centre = math.atan2(-dv, du)  # world angle of image offset (du, dv)
+            rel = [
+                math.remainder(math.atan2(-(dv + cv), du + cu) - centre, 2.0 * math.pi)
+                for cu in (-1, 1)
+                for cv in (-1, 1)
+                if (du + cu, dv + cv) != (0, 0)
+            ]
+            lo = math.floor((centre + min(rel) - _FREE_EPS_RAD) / width)
+            hi = math.floor((centre + max(rel) + _FREE_EPS_RAD) / width)
+            rows.append((dv, du, lo, hi - lo + 1, dist))
+    return np.array(rows, dtype=np.float64)
+
+
+@njit(cache=True)
+def _fill_free_range(padded1, offsets, cap, out):
+    rows = padded1.shape[0] - 2
+    cols = padded1.shape[1] - 2
+    for r in range(padded1.shape[0]):
+        for c in range(padded1.shape[1]):
+            if not padded1[r, c]:
+                continue
+            inner = True  # a blocked cell with no free neighbour is never touched first
+            for rr in range(max(r - 1, 0), min(r + 2, padded1.shape[0])):
+                for cc in range(max(c - 1, 0), min(c + 2, padded1.shape[1])):
+                    if not padded1[rr, cc]:
+                        inner = False
+            if inner:
+                continue
+            for i in range(offsets.shape[0]):
+                row = r - 1 - int(offsets[i, 0])
+                col = c - 1 - int(offsets[i, 1])
+                if row < 0 or col < 0 or row >= rows or col >= cols or padded1[row + 1, col + 1]:
+                    continue
+                q = min(cap, max(0, math.floor((offsets[i, 4] - 1e-6) / _FREE_UNIT)))
+                first = int(offsets[i, 2])
+                base = (row * cols + col) * FREE_BINS
+                for b in range(first, first + int(offsets[i, 3])):
+                    j = base + (b & (FREE_BINS - 1))
+                    out[j] = min(out[j], q)
+
+
+def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
+    """Per cell and direction bin, a lower bound of the free distance along any ray.
+
+    Entry ``[(r * cols + c) * FREE_BINS + b]`` bounds (in eighths of a cell, rounded down)
+    the distance at which any ray starting anywhere in free cell ``(r, c)`` with a world
+    angle in bin ``b`` (width ``2 pi / FREE_BINS``, inflated by :data:`_FREE_EPS_RAD`) first
+    touches a blocked closed square (outside the raster counts as blocked). Blocked cells
+    farther than ``range_cells + 1`` are ignored (the ring never looks that far). A blocked
+    square is touched along a direction only if the direction lies in the angles of its
+    square minus the start square, at no less than their distance: sign-exact for the 8
+    neighbours (so a sensor beside a wall still gets a bound for rays leaving it).
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (rows, cols)
+    range_cells : float
+        Sonar range in cells (at most 30: the entries are bytes).
+
+    Returns
+    -------
+    ndarray of uint8, shape (rows * cols * FREE_BINS,)
+    """
+    reach = float(range_cells) + 1.0
+    if reach * 8 > 254:
+        raise InvalidParameterError(f"range_cells must be <= 30, got {range_cells}")
+    cap = math.floor(reach / _FREE_UNIT)
+    out = np.full(blocked.size * FREE_BINS, cap, np.uint8)
+    _fill_free_range(pad_blocked(blocked), _offset_table(reach), cap, out)
+    return out
