@@ -4,7 +4,8 @@ For each of the five arenas, a seeded random drive (piecewise-constant commands 
 meeting walls) is timed through ``Simulator.step`` (kinematics + collisions + the 24-sonar
 ring, 5 rays a cone, incidence rule on: the khepera profile). Measured in the same run:
 
-- ``ring us``: the numba ring cast alone at the poses of that drive;
+- ``ring us``: the numba ring cast alone at the poses of that drive (free-range table of
+  :mod:`toponav.ray_bounds` + exact traversal, as in the simulator; Python call included);
 - ``naive us``: a plain numpy ring cast by fixed-step sampling (half-cell steps, no
   incidence rule) at the same poses: the baseline the exact traversal replaces, and which
   slips through wall corners;

@@ -3,7 +3,9 @@
 Each sonar sits on the rim of the body at its mount angle and looks outwards; its cone of
 ``aperture_rad`` is sampled by ``rays_per_cone`` rays cast with the Amanatides & Woo traversal
 of :mod:`toponav.raycast`, and the nearest echo wins (Szabo, section 2: 24 sonars of 15 cm).
-Ranges are measured from the body edge.
+Ranges are measured from the body edge. Most rays meet nothing within the current bound; the
+conservative bounds of :mod:`toponav.ray_bounds` settle those without a traversal (and let the
+others start counting from a known-free distance): results equal the plain traversal's.
 
 **Webots incidence rule** (optional, ``SonarSpec.max_incidence_rad``; on at 22.5 degrees in the
 ``khepera`` profile, off in ``turtlebot``): a ray meeting a surface at more than that angle of
