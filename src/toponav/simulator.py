@@ -72,7 +72,7 @@ _N_PARAMS = 27
 #: Longest sonar range (cells) for which the free-range table is built (its entries are
 #: bytes and its size grows with the map; longer ranges use the strip tests alone).
 _TABLE_MAX_RANGE_CELLS = 30.0
-_TABLE_MAX_CELLS = 1_000_000
+_TABLE_MAX_CELLS = 250_000  # 16 MB of table at most
 
 
 def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
