@@ -192,6 +192,14 @@ class FrontierExplorer:
             known = ", ".join(f.name for f in fields(FrontierParams))
             raise InvalidParameterError(f"frontier: {exc} (parameters: {known})") from exc
         self._robot: RobotSpec | None = None
+        # Status and counters are readable before the first reset, like the other explorers'.
+        self._status = ExplorerStatus()
+        self._decisions = 0
+        self._planning_s = 0.0
+        self._cells = 0
+        self._n_blacklisted = 0
+        self._tight_plans = 0
+        self._last: dict[str, Any] = {}
 
     def reset(self, robot: RobotSpec) -> None:
         """Forget every plan and blacklist; remember the robot's geometry."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from toponav.errors import UnknownNameError
+from toponav.errors import InvalidParameterError, UnknownNameError
 from toponav.explore.base import Explorer
 
 # name -> "module:class"; every class takes keyword-only parameters with sane defaults.
@@ -40,4 +40,8 @@ def make_explorer(name: str, **params: Any) -> Explorer:
         raise UnknownNameError("planner", name, PLANNERS)
     module_name, class_name = PLANNERS[name].split(":")
     cls = getattr(importlib.import_module(module_name), class_name)
-    return cls(**params)
+    try:
+        return cls(**params)
+    except TypeError as exc:
+        # An unknown or misspelt keyword: bad input at the boundary, not an internal failure.
+        raise InvalidParameterError(f"planner {name!r}: {exc}") from exc
