@@ -77,26 +77,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 class _Progress:
-    """A progress line on stderr, redrawn at most every 0.2 s of wall time."""
+    """A progress line on stderr.
+
+    Redrawn in place on a terminal (at most every 0.2 s of wall time); in a log, one line
+    every 2 s of wall time, so logs stay readable.
+    """
 
     def __init__(self, budget_s: float) -> None:
         self.budget_s = budget_s
         self.last_wall = 0.0
         self.shown = False
+        self.tty = sys.stderr.isatty()
 
     def __call__(self, t_s: float, coverage: float) -> None:
         now = time.perf_counter()
-        if now - self.last_wall < 0.2:
+        if now - self.last_wall < (0.2 if self.tty else 2.0):
             return
         self.last_wall = now
         self.shown = True
-        sys.stderr.write(
-            f"\r  sim {t_s / 60:6.1f} min / {self.budget_s / 60:.0f}  coverage {coverage:6.1%}"
-        )
+        line = f"  sim {t_s / 60:6.1f} min / {self.budget_s / 60:.0f}  coverage {coverage:6.1%}"
+        sys.stderr.write(f"\r{line}" if self.tty else f"{line}\n")
         sys.stderr.flush()
 
     def close(self) -> None:
-        if self.shown:
+        if self.shown and self.tty:
             sys.stderr.write("\n")
 
 
