@@ -24,6 +24,10 @@ One step of ``dt_s`` (32 ms by default, Webots' basic time step) runs in a singl
    sub-step, ``r`` the radius: about 0.003 cells for the Khepera); every reported pose is clear.
 4. **Sonar.** The ring of :mod:`toponav.sonar` is cast at the new pose with noise pre-drawn from
    the simulator's generator (blocks of scans, consumed in order).
+
+This module owns the ``Simulator`` object (validation, seeding, the packing of its buffers,
+the Python side of a step); the numba kernels and the buffer layout are in
+:mod:`toponav.sim_kernels`.
 """
 
 from __future__ import annotations
@@ -31,17 +35,49 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
-from numpy.typing import NDArray
-from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.robot import RobotSpec, load_robot
+from toponav.sim_kernels import (
+    N_PARAMS,
+    NOISE_BLOCK,
+    P_AXLE,
+    P_COLS,
+    P_COSINC,
+    P_COUNT,
+    P_DT,
+    P_GEOM_RAYS,
+    P_NORMALS,
+    P_O_ANGLES,
+    P_O_CLEAR,
+    P_O_GEOM,
+    P_O_MASKS,
+    P_O_NOISE,
+    P_O_NORMALS,
+    P_O_OCC,
+    P_O_PADDED,
+    P_O_STATE,
+    P_O_TABLE,
+    P_OX,
+    P_OY,
+    P_PAD,
+    P_RADIUS,
+    P_RANGE,
+    P_RES,
+    P_ROWS,
+    P_TABLE_SIZE,
+    P_WHEEL,
+    P_WMAX,
+    TABLE_MAX_CELLS,
+    TABLE_MAX_RANGE_CELLS,
+    clearance_field,
+    disc_is_clear,
+    packed_step_kernel,
+)
 from toponav.sonar import (
     DEFAULT_NORMAL_SIGMA_CELLS,
     SonarRing,
     free_range_table,
-    ring_kernel,
     ring_raster,
     surface_normals,
 )
@@ -51,200 +87,7 @@ from toponav.world.reachability import sample_start_pose, validate_start
 
 __all__ = ["Simulator", "clearance_field"]
 
-_HALF_DIAGONAL = math.sqrt(0.5)
-_SUBSTEP_CELLS = 0.25
-_CONTACT_MARGIN_CELLS = 1e-9
-_BISECTIONS = 30
-_NOISE_BLOCK = 512
 _np_empty = np.empty
-
-# Layout of the parameter vector handed to the step kernel.
-_P_RES, _P_OX, _P_OY, _P_ROWS, _P_RADIUS, _P_WHEEL, _P_AXLE, _P_WMAX, _P_DT = range(9)
-_P_RANGE, _P_COSINC = 9, 10
-# The rest of the layout: sizes and offsets of the arrays packed into the two buffers that
-# one Python call hands to the step kernel (numba's dispatch costs ~60 ns per array
-# argument: 14 arguments were ~0.85 us of each step, 6 are ~0.3 us).
-_P_COLS, _P_PAD, _P_COUNT, _P_GEOM_RAYS, _P_NORMALS = 11, 12, 13, 14, 15
-_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE = 16, 17, 18, 19, 20
-_P_O_OCC, _P_O_PADDED, _P_O_MASKS = 21, 22, 23
-_P_O_ANGLES, _P_O_TABLE, _P_TABLE_SIZE = 24, 25, 26
-_N_PARAMS = 27
-#: Longest sonar range (cells) for which the free-range table is built (its entries are
-#: bytes and its size grows with the map; longer ranges use the strip tests alone).
-_TABLE_MAX_RANGE_CELLS = 30.0
-_TABLE_MAX_CELLS = 250_000  # 16 MB of table at most
-
-
-def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Lower bound (cells) of the distance from each cell centre to any occupied square.
-
-    Euclidean distance transform of the free cells (outside the raster counts as occupied)
-    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
-    Being 1-Lipschitz, ``field[cell(p)] - |p - centre(p)|`` bounds the clearance of any
-    point ``p``: the collision test accepts far-from-wall positions with one look-up.
-
-    Parameters
-    ----------
-    occupied : ndarray of bool, shape (rows, cols)
-
-    Returns
-    -------
-    ndarray of float64, shape (rows, cols)
-    """
-    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
-    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
-    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
-
-
-@njit(cache=True)
-def _disc_is_clear(occ, clear, u, v, radius):
-    """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing."""
-    rows = occ.shape[0]
-    cols = occ.shape[1]
-    col = math.floor(u)
-    row = math.floor(v)
-    if row < 0 or col < 0 or row >= rows or col >= cols:
-        return False
-    need = radius + _CONTACT_MARGIN_CELLS
-    # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
-    if clear[row, col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
-        return True
-    need2 = need * need
-    for r in range(math.floor(v - need), math.floor(v + need) + 1):
-        dv = v - min(max(v, r), r + 1.0)
-        dv2 = dv * dv
-        row_out = r < 0 or r >= rows
-        for c in range(math.floor(u - need), math.floor(u + need) + 1):
-            # Occupancy first: most cells near the disc are free and need no distance.
-            if row_out or c < 0 or c >= cols or occ[r, c]:
-                du = u - min(max(u, c), c + 1.0)
-                if du * du + dv2 < need2:
-                    return False
-    return True
-
-
-@njit(cache=True)
-def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
-    """Pose after driving ``(v, omega)`` for ``tau`` seconds along the exact arc."""
-    half = 0.5 * omega * tau
-    sinc = 1.0 if abs(half) < 1e-9 else math.sin(half) / half
-    chord = v * tau * sinc
-    return x + chord * math.cos(theta + half), y + chord * math.sin(theta + half)
-
-
-@njit(cache=True)
-def _step_kernel(  # noqa: PLR0917
-    occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
-    noise_row, out, ray_angles, free_table,
-):
-    """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
-
-    Returns ``(x, y, theta, collided)`` so the caller need not read the state back.
-    """
-    res = params[_P_RES]
-    ox = params[_P_OX]
-    oy = params[_P_OY]
-    rows = params[_P_ROWS]
-    radius = params[_P_RADIUS]
-    wheel = params[_P_WHEEL]
-    axle = params[_P_AXLE]
-    w_max = params[_P_WMAX]
-    dt = params[_P_DT]
-    # Wheel speeds, scaled together so the curvature survives the limit.
-    w_left = (v_cmd - 0.5 * omega_cmd * axle) / wheel
-    w_right = (v_cmd + 0.5 * omega_cmd * axle) / wheel
-    peak = max(abs(w_left), abs(w_right))
-    if peak > w_max:
-        scale = w_max / peak
-        w_left *= scale
-        w_right *= scale
-    v = 0.5 * wheel * (w_left + w_right)
-    omega = wheel * (w_right - w_left) / axle
-
-    x = state[0]
-    y = state[1]
-    theta = state[2]
-    fraction = 1.0
-    collided = False
-    travel_cells = abs(v) * dt / res
-    if travel_cells > 0.0:
-        n_sub = max(1, math.ceil(travel_cells / _SUBSTEP_CELLS))
-        lo = 0.0
-        for k in range(1, n_sub + 1):
-            hi = k / n_sub
-            px, py = _arc_point(x, y, theta, v, omega, hi * dt)
-            if _disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
-                lo = hi
-                continue
-            collided = True
-            for _ in range(_BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                px, py = _arc_point(x, y, theta, v, omega, mid * dt)
-                if _disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
-                    lo = mid
-                else:
-                    hi = mid
-            break
-        fraction = lo
-        if fraction > 0.0:
-            x, y = _arc_point(x, y, theta, v, omega, fraction * dt)
-    theta += omega * dt
-    if theta >= math.pi or theta < -math.pi:
-        theta = (theta + math.pi) % (2.0 * math.pi) - math.pi
-    state[0] = x
-    state[1] = y
-    state[2] = theta
-    state[3] += abs(v) * dt * fraction
-    ring_kernel(
-        padded, masks, pad, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
-        math.cos(theta), math.sin(theta), radius, params[_P_RANGE], params[_P_COSINC],
-        res, noise[noise_row], out, theta, ray_angles, free_table,
-    )
-    return x, y, theta, collided
-
-
-@njit(cache=True)
-def _packed_step_kernel(fbuf, bbuf, v_cmd, omega_cmd, noise_row, out):  # noqa: PLR0917
-    """:func:`_step_kernel` on the arrays packed into ``fbuf`` (float64) and ``bbuf`` (uint8).
-
-    ``fbuf`` starts with the parameter vector, whose tail gives the sizes and offsets.
-    """
-    p = fbuf[:_N_PARAMS]
-    rows = int(p[_P_ROWS])
-    cols = int(p[_P_COLS])
-    pad = int(p[_P_PAD])
-    count = int(p[_P_COUNT])
-    n_geom = int(p[_P_GEOM_RAYS])
-    n = rows * cols
-    prows = rows + 2 * pad
-    pcols = cols + 2 * pad
-    o = int(p[_P_O_STATE])
-    state = fbuf[o : o + 4]
-    o = int(p[_P_O_GEOM])
-    geometry = fbuf[o : o + count * n_geom * 2].reshape((count, n_geom, 2))
-    o = int(p[_P_O_CLEAR])
-    clear = fbuf[o : o + n].reshape((rows, cols))
-    o = int(p[_P_O_NORMALS])
-    if p[_P_NORMALS] > 0.0:
-        normals = fbuf[o : o + 2 * n].reshape((2, rows, cols))
-    else:
-        normals = fbuf[o : o + 1].reshape((1, 1, 1))
-    o = int(p[_P_O_NOISE])
-    noise = fbuf[o : o + _NOISE_BLOCK * count].reshape((_NOISE_BLOCK, count))
-    o = int(p[_P_O_OCC])
-    occ = bbuf[o : o + n].reshape((rows, cols))
-    o = int(p[_P_O_PADDED])
-    padded = bbuf[o : o + prows * pcols].reshape((prows, pcols))
-    o = int(p[_P_O_MASKS])
-    masks = bbuf[o : o + 2 * prows * pcols].reshape((2, prows, pcols))
-    o = int(p[_P_O_ANGLES])
-    ray_angles = fbuf[o : o + count * (n_geom - 1)].reshape((count, n_geom - 1))
-    o = int(p[_P_O_TABLE])
-    free_table = bbuf[o : o + int(p[_P_TABLE_SIZE])]
-    return _step_kernel(
-        occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
-        noise_row, out, ray_angles, free_table,
-    )
 
 
 def _check_seed(seed: object) -> int | None:
@@ -347,8 +190,8 @@ class Simulator:
         self._ring = SonarRing.from_robot(self._robot)
         self._geometry = np.ascontiguousarray(self._ring.geometry)
         self._rng = np.random.default_rng(_check_seed(seed))
-        self._noise = np.zeros((_NOISE_BLOCK, self._ring.count))
-        self._noise_row = _NOISE_BLOCK
+        self._noise = np.zeros((NOISE_BLOCK, self._ring.count))
+        self._noise_row = NOISE_BLOCK
         self._state = np.zeros(4)
         self._count = self._ring.count
         self._steps = 0
@@ -370,47 +213,47 @@ class Simulator:
         else:
             normals = np.zeros((1, 1, 1), np.float32)
         robot = self._robot
-        params = np.zeros(_N_PARAMS)
-        params[_P_RES] = res
-        params[_P_OX], params[_P_OY] = frame.origin_xy_m
-        params[_P_ROWS] = frame.rows
-        params[_P_RADIUS] = robot.body_radius_m / res
-        params[_P_WHEEL] = robot.wheel_radius_m
-        params[_P_AXLE] = robot.axle_length_m
-        params[_P_WMAX] = robot.max_wheel_speed_radps
-        params[_P_DT] = self._dt_s
-        params[_P_RANGE] = self._ring.range_m / res
-        params[_P_COSINC] = self._ring.cos_max_incidence
-        params[_P_COLS] = frame.cols
-        params[_P_PAD] = pad
-        params[_P_COUNT] = self._ring.count
-        params[_P_GEOM_RAYS] = self._geometry.shape[1]
-        params[_P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
+        params = np.zeros(N_PARAMS)
+        params[P_RES] = res
+        params[P_OX], params[P_OY] = frame.origin_xy_m
+        params[P_ROWS] = frame.rows
+        params[P_RADIUS] = robot.body_radius_m / res
+        params[P_WHEEL] = robot.wheel_radius_m
+        params[P_AXLE] = robot.axle_length_m
+        params[P_WMAX] = robot.max_wheel_speed_radps
+        params[P_DT] = self._dt_s
+        params[P_RANGE] = self._ring.range_m / res
+        params[P_COSINC] = self._ring.cos_max_incidence
+        params[P_COLS] = frame.cols
+        params[P_PAD] = pad
+        params[P_COUNT] = self._ring.count
+        params[P_GEOM_RAYS] = self._geometry.shape[1]
+        params[P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
         # Pack (offsets in elements); the float32 normals are widened exactly.
         range_cells = self._ring.range_m / res
-        if range_cells <= _TABLE_MAX_RANGE_CELLS and occ.size <= _TABLE_MAX_CELLS:
+        if range_cells <= TABLE_MAX_RANGE_CELLS and occ.size <= TABLE_MAX_CELLS:
             table = free_range_table(occ, range_cells)
         else:
             table = np.zeros(0, np.uint8)
-        params[_P_TABLE_SIZE] = table.size
+        params[P_TABLE_SIZE] = table.size
         floats = [
             params, self._state, self._geometry, clear, normals, self._noise,
             self._ring.ray_angles(),
         ]
         offsets = np.cumsum([0] + [a.size for a in floats])
-        keys = (_P_O_STATE, _P_O_GEOM, _P_O_CLEAR, _P_O_NORMALS, _P_O_NOISE, _P_O_ANGLES)
+        keys = (P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE, P_O_ANGLES)
         for i, key in enumerate(keys):
             params[key] = offsets[i + 1]
         fbuf = np.concatenate([a.ravel().astype(np.float64) for a in floats])
         cells = [occ, padded, masks, table]
         boffsets = np.cumsum([0] + [a.size for a in cells])
-        for i, key in enumerate((_P_O_OCC, _P_O_PADDED, _P_O_MASKS, _P_O_TABLE)):
+        for i, key in enumerate((P_O_OCC, P_O_PADDED, P_O_MASKS, P_O_TABLE)):
             fbuf[key] = boffsets[i]
         bbuf = np.concatenate([a.ravel().astype(np.uint8) for a in cells])
         self._fbuf = fbuf
         self._bbuf = bbuf
         # Views into the buffers: the kernel updates state and reads noise in place.
-        self._params = fbuf[:_N_PARAMS]
+        self._params = fbuf[:N_PARAMS]
         self._state = fbuf[offsets[1] : offsets[1] + 4]
         self._noise = fbuf[offsets[5] : offsets[6]].reshape(self._noise.shape)
         self._occ = bbuf[: occ.size].reshape(occ.shape)
@@ -442,10 +285,10 @@ class Simulator:
         """Whether the body at the current pose overlaps no occupied cell."""
         self._require_reset()
         x, y = self._state[0], self._state[1]
-        res = self._params[_P_RES]
-        u = (x - self._params[_P_OX]) / res
-        v = self._params[_P_ROWS] - (y - self._params[_P_OY]) / res
-        return bool(_disc_is_clear(self._occ, self._clear, u, v, self._params[_P_RADIUS]))
+        res = self._params[P_RES]
+        u = (x - self._params[P_OX]) / res
+        v = self._params[P_ROWS] - (y - self._params[P_OY]) / res
+        return bool(disc_is_clear(self._occ, self._clear, u, v, self._params[P_RADIUS]))
 
     # -- episode -----------------------------------------------------------------------
 
@@ -468,7 +311,7 @@ class Simulator:
         """
         if seed is not None:
             self._rng = np.random.default_rng(_check_seed(seed))
-            self._noise_row = _NOISE_BLOCK
+            self._noise_row = NOISE_BLOCK
         if start is None:
             start = sample_start_pose(self._world, self._robot.body_radius_m, self._rng)
         elif not isinstance(start, Pose):
@@ -483,12 +326,12 @@ class Simulator:
         ranges = np.empty(self._ring.count)
         row = self._noise_row_index()  # may redraw self._noise: take the row first
         # A zero command scans at the start without moving (same kernel as every step).
-        _packed_step_kernel(self._fbuf, self._bbuf, 0.0, 0.0, row, ranges)
+        packed_step_kernel(self._fbuf, self._bbuf, 0.0, 0.0, row, ranges)
         self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
 
     def _noise_row_index(self) -> int:
-        if self._noise_row >= _NOISE_BLOCK:
+        if self._noise_row >= NOISE_BLOCK:
             if self._ring.noise_std_m > 0:
                 # Written in place: the kernel reads the block from its packed buffer.
                 self._noise[...] = self._rng.standard_normal(self._noise.shape)
@@ -519,12 +362,12 @@ class Simulator:
         if self._pose is None:
             self._require_reset()
         row = self._noise_row
-        if row >= _NOISE_BLOCK:
+        if row >= NOISE_BLOCK:
             row = self._noise_row_index()
         else:
             self._noise_row = row + 1
         ranges = _np_empty(self._count)
-        x, y, theta, collided = _packed_step_kernel(self._fbuf, self._bbuf, v, omega, row, ranges)
+        x, y, theta, collided = packed_step_kernel(self._fbuf, self._bbuf, v, omega, row, ranges)
         self._steps = steps = self._steps + 1
         if collided:
             self.collisions += 1

@@ -1,0 +1,215 @@
+"""The simulator's numba step: the kernels and the layout of the buffers they read.
+
+One :class:`toponav.simulator.Simulator` step is one call of :func:`packed_step_kernel`:
+wheel limits, the exact arc, the disc collision test (:func:`disc_is_clear`, with the
+distance field of :func:`clearance_field` as its fast accept) and the sonar ring. Every array
+the step reads is packed into two flat buffers (float64 and uint8) whose sizes and offsets
+sit at the tail of the parameter vector; the ``P_*`` indices below are that layout, shared
+with the packing code in :meth:`toponav.simulator.Simulator._install`. The physics is
+described in the :mod:`toponav.simulator` docstring.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from toponav.sonar import ring_kernel
+
+_HALF_DIAGONAL = math.sqrt(0.5)
+_SUBSTEP_CELLS = 0.25
+_CONTACT_MARGIN_CELLS = 1e-9
+_BISECTIONS = 30
+NOISE_BLOCK = 512
+
+# Layout of the parameter vector handed to the step kernel.
+P_RES, P_OX, P_OY, P_ROWS, P_RADIUS, P_WHEEL, P_AXLE, P_WMAX, P_DT = range(9)
+P_RANGE, P_COSINC = 9, 10
+# The rest of the layout: sizes and offsets of the arrays packed into the two buffers that
+# one Python call hands to the step kernel (numba's dispatch costs ~60 ns per array
+# argument: 14 arguments were ~0.85 us of each step, 6 are ~0.3 us).
+P_COLS, P_PAD, P_COUNT, P_GEOM_RAYS, P_NORMALS = 11, 12, 13, 14, 15
+P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE = 16, 17, 18, 19, 20
+P_O_OCC, P_O_PADDED, P_O_MASKS = 21, 22, 23
+P_O_ANGLES, P_O_TABLE, P_TABLE_SIZE = 24, 25, 26
+N_PARAMS = 27
+#: Longest sonar range (cells) for which the free-range table is built (its entries are
+#: bytes and its size grows with the map; longer ranges use the strip tests alone).
+TABLE_MAX_RANGE_CELLS = 30.0
+TABLE_MAX_CELLS = 250_000  # 16 MB of table at most
+
+
+def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Lower bound (cells) of the distance from each cell centre to any occupied square.
+
+    Euclidean distance transform of the free cells (outside the raster counts as occupied)
+    between cell centres, minus half a cell diagonal; negative on and near occupied cells.
+    Being 1-Lipschitz, ``field[cell(p)] - |p - centre(p)|`` bounds the clearance of any
+    point ``p``: the collision test accepts far-from-wall positions with one look-up.
+
+    Parameters
+    ----------
+    occupied : ndarray of bool, shape (rows, cols)
+
+    Returns
+    -------
+    ndarray of float64, shape (rows, cols)
+    """
+    padded = np.pad(np.asarray(occupied, dtype=bool), 1, constant_values=True)
+    edt = ndimage.distance_transform_edt(~padded)[1:-1, 1:-1]
+    return np.ascontiguousarray(edt - _HALF_DIAGONAL)
+
+
+@njit(cache=True)
+def disc_is_clear(occ, clear, u, v, radius):
+    """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing."""
+    rows = occ.shape[0]
+    cols = occ.shape[1]
+    col = math.floor(u)
+    row = math.floor(v)
+    if row < 0 or col < 0 or row >= rows or col >= cols:
+        return False
+    need = radius + _CONTACT_MARGIN_CELLS
+    # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
+    if clear[row, col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
+        return True
+    need2 = need * need
+    for r in range(math.floor(v - need), math.floor(v + need) + 1):
+        dv = v - min(max(v, r), r + 1.0)
+        dv2 = dv * dv
+        row_out = r < 0 or r >= rows
+        for c in range(math.floor(u - need), math.floor(u + need) + 1):
+            # Occupancy first: most cells near the disc are free and need no distance.
+            if row_out or c < 0 or c >= cols or occ[r, c]:
+                du = u - min(max(u, c), c + 1.0)
+                if du * du + dv2 < need2:
+                    return False
+    return True
+
+
+@njit(cache=True)
+def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
+    """Pose after driving ``(v, omega)`` for ``tau`` seconds along the exact arc."""
+    half = 0.5 * omega * tau
+    sinc = 1.0 if abs(half) < 1e-9 else math.sin(half) / half
+    chord = v * tau * sinc
+    return x + chord * math.cos(theta + half), y + chord * math.sin(theta + half)
+
+
+@njit(cache=True)
+def step_kernel(  # noqa: PLR0917
+    occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
+    noise_row, out, ray_angles, free_table,
+):
+    """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
+
+    Returns ``(x, y, theta, collided)`` so the caller need not read the state back.
+    """
+    res = params[P_RES]
+    ox = params[P_OX]
+    oy = params[P_OY]
+    rows = params[P_ROWS]
+    radius = params[P_RADIUS]
+    wheel = params[P_WHEEL]
+    axle = params[P_AXLE]
+    w_max = params[P_WMAX]
+    dt = params[P_DT]
+    # Wheel speeds, scaled together so the curvature survives the limit.
+    w_left = (v_cmd - 0.5 * omega_cmd * axle) / wheel
+    w_right = (v_cmd + 0.5 * omega_cmd * axle) / wheel
+    peak = max(abs(w_left), abs(w_right))
+    if peak > w_max:
+        scale = w_max / peak
+        w_left *= scale
+        w_right *= scale
+    v = 0.5 * wheel * (w_left + w_right)
+    omega = wheel * (w_right - w_left) / axle
+
+    x = state[0]
+    y = state[1]
+    theta = state[2]
+    fraction = 1.0
+    collided = False
+    travel_cells = abs(v) * dt / res
+    if travel_cells > 0.0:
+        n_sub = max(1, math.ceil(travel_cells / _SUBSTEP_CELLS))
+        lo = 0.0
+        for k in range(1, n_sub + 1):
+            hi = k / n_sub
+            px, py = _arc_point(x, y, theta, v, omega, hi * dt)
+            if disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+                lo = hi
+                continue
+            collided = True
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                px, py = _arc_point(x, y, theta, v, omega, mid * dt)
+                if disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+                    lo = mid
+                else:
+                    hi = mid
+            break
+        fraction = lo
+        if fraction > 0.0:
+            x, y = _arc_point(x, y, theta, v, omega, fraction * dt)
+    theta += omega * dt
+    if theta >= math.pi or theta < -math.pi:
+        theta = (theta + math.pi) % (2.0 * math.pi) - math.pi
+    state[0] = x
+    state[1] = y
+    state[2] = theta
+    state[3] += abs(v) * dt * fraction
+    ring_kernel(
+        padded, masks, pad, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
+        math.cos(theta), math.sin(theta), radius, params[P_RANGE], params[P_COSINC],
+        res, noise[noise_row], out, theta, ray_angles, free_table,
+    )
+    return x, y, theta, collided
+
+
+@njit(cache=True)
+def packed_step_kernel(fbuf, bbuf, v_cmd, omega_cmd, noise_row, out):  # noqa: PLR0917
+    """:func:`step_kernel` on the arrays packed into ``fbuf`` (float64) and ``bbuf`` (uint8).
+
+    ``fbuf`` starts with the parameter vector, whose tail gives the sizes and offsets.
+    """
+    p = fbuf[:N_PARAMS]
+    rows = int(p[P_ROWS])
+    cols = int(p[P_COLS])
+    pad = int(p[P_PAD])
+    count = int(p[P_COUNT])
+    n_geom = int(p[P_GEOM_RAYS])
+    n = rows * cols
+    prows = rows + 2 * pad
+    pcols = cols + 2 * pad
+    o = int(p[P_O_STATE])
+    state = fbuf[o : o + 4]
+    o = int(p[P_O_GEOM])
+    geometry = fbuf[o : o + count * n_geom * 2].reshape((count, n_geom, 2))
+    o = int(p[P_O_CLEAR])
+    clear = fbuf[o : o + n].reshape((rows, cols))
+    o = int(p[P_O_NORMALS])
+    if p[P_NORMALS] > 0.0:
+        normals = fbuf[o : o + 2 * n].reshape((2, rows, cols))
+    else:
+        normals = fbuf[o : o + 1].reshape((1, 1, 1))
+    o = int(p[P_O_NOISE])
+    noise = fbuf[o : o + NOISE_BLOCK * count].reshape((NOISE_BLOCK, count))
+    o = int(p[P_O_OCC])
+    occ = bbuf[o : o + n].reshape((rows, cols))
+    o = int(p[P_O_PADDED])
+    padded = bbuf[o : o + prows * pcols].reshape((prows, pcols))
+    o = int(p[P_O_MASKS])
+    masks = bbuf[o : o + 2 * prows * pcols].reshape((2, prows, pcols))
+    o = int(p[P_O_ANGLES])
+    ray_angles = fbuf[o : o + count * (n_geom - 1)].reshape((count, n_geom - 1))
+    o = int(p[P_O_TABLE])
+    free_table = bbuf[o : o + int(p[P_TABLE_SIZE])]
+    return step_kernel(
+        occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
+        noise_row, out, ray_angles, free_table,
+    )
