@@ -1,0 +1,173 @@
+"""Driving along a topological plan, and the grid checks of the way ahead.
+
+Part of :class:`toponav.explore.topological.TopologicalExplorer` (see that module's
+docstring for the method): :class:`FollowPlan` is the path being followed, and the mixin
+:class:`PlanFollowing` holds the per-step driving of graph navigation: turn to each next
+node and drive to it, stop and replan when the sonars or a periodic check of the current
+grid find the segment blocked, hand back to normal move on arrival or when the goal's
+frontier was seen on the way. The checks of the cells just ahead of the body (also used by
+normal move) live here too. The mixin reads and writes the explorer's state; it is not an
+explorer on its own.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from toponav.explore import graph_nav as gn
+from toponav.explore import topo_kernels as tk
+from toponav.explore.motion import follow_step
+from toponav.mapping import OccupancyGrid
+from toponav.types import Command, Observation, Pose
+
+
+@dataclass
+class FollowPlan:
+    """The path being followed (the explorer's only plan state)."""
+
+    path: gn.PlannedPath
+    index: int = 0
+    next_check_s: float = 0.0
+    goal_cells: int = 0  # frontier cells near the goal when it was chosen
+    bare: bool = False  # planned on the bare C-space (no margin, no echo cells)
+
+
+
+class PlanFollowing:
+    """Following the plan (a mixin of the topological explorer)."""
+
+    def _follow(self, grid: OccupancyGrid, obs: Observation) -> Command | None:
+        """One step along the plan; ``None`` when the plan ended and normal move takes over."""
+        plan = self._plan
+        t = obs.t_s
+        if plan is None:
+            self._to_normal(t)
+            return None
+        index, command, event = follow_step(
+            plan.path.waypoints_xy_m,
+            plan.index,
+            obs.pose,
+            obs.ranges_m,
+            robot=self._robot,
+            geometry=self._geometry,
+            params=self.params.follow,
+        )
+        plan.index = index
+        if event == "arrived":
+            self._events["arrived"] += 1
+            self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
+            self._to_normal(t)
+            return None
+        if obs.collided:
+            # Contact: never push on (the sonars missed something); stop and replan.
+            self._events["collided"] += 1
+            event = "blocked"
+        elif event == "driving" and t >= plan.next_check_s:
+            plan.next_check_s = t + self.params.recheck_period_s
+            if self._goal_explored(grid, plan):
+                self._events["goal_seen"] += 1
+                # Also a visit: a goal "seen" again and again without being reached is given
+                # up like one reached in vain.
+                self._count_visit(grid, plan.path.goal_xy_m)
+                self._to_normal(t)
+                return None
+            if not self._segment_still_clear(grid, obs, plan):
+                self._events["recheck_blocked"] += 1
+                event = "blocked"
+        if event == "blocked":
+            self._events["blocked"] += 1
+            # A blocked attempt counts as a visit of its goal, and a blocked bare-C-space
+            # plan as all of them: a goal behind a wall the grid cleared by mistake is given
+            # up instead of drawing the robot back for ever.
+            self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
+            self._blocked_times = [
+                s for s in self._blocked_times if t - s < self.params.growth_window_s
+            ]
+            self._blocked_times.append(t)
+            if len(self._blocked_times) >= self.params.replan_burst:
+                # The map keeps changing under every new plan: explore locally for a while.
+                self._blocked_times.clear()
+                self._to_normal(t)
+                return None
+            if self._replan(grid, obs):
+                return self._follow_once(obs)
+            if self._status.done:
+                return Command(0.0, 0.0)
+            self._to_normal(t)
+            return None
+        return command
+
+    def _follow_once(self, obs: Observation) -> Command:
+        """The first step of a fresh plan (no second replan in the same step)."""
+        plan = self._plan
+        assert plan is not None
+        index, command, event = follow_step(
+            plan.path.waypoints_xy_m,
+            plan.index,
+            obs.pose,
+            obs.ranges_m,
+            robot=self._robot,
+            geometry=self._geometry,
+            params=self.params.follow,
+        )
+        plan.index = index
+        return command if event == "driving" else Command(0.0, 0.0)
+
+    def _goal_explored(self, grid: OccupancyGrid, plan: FollowPlan) -> bool:
+        """True when the goal has (almost) no frontier left near it, seen on the way there.
+
+        "Almost": fewer than ``min_goal_cells``, or none for a fallback goal that had fewer
+        to begin with (its frontier piece may lie mostly outside the disc).
+        """
+        count = self._frontier_near(grid, plan.path.goal_xy_m)
+        return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+
+    def _front_blocked(self, grid: OccupancyGrid, pose: Pose) -> bool:
+        """Whether a known obstacle cell lies just ahead of the body (about 1 cm of travel).
+
+        The cells near the heading line from half a body radius to a cell past the body
+        edge, within 0.7 body radii of it: cells beside the body are never flagged (they
+        would be inside it), so driving along a wall is not disturbed.
+        """
+        u, v = self._uv(pose.x_m, pose.y_m)
+        du, dv = math.cos(pose.theta_rad), -math.sin(pose.theta_rad)
+        radius = self._body_radius_cells
+        a, b = 0.5 * radius, radius + 1.0
+        return bool(
+            tk.segment_blocked_kernel(
+                grid.log_odds,
+                self._echo,
+                grid.model.occupied_threshold,
+                u + a * du,
+                v + a * dv,
+                u + b * du,
+                v + b * dv,
+                max(0.7 * radius - 0.7071, 0.0),
+            )
+        )
+
+    def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: FollowPlan) -> bool:
+        """Whether the body can still drive from here to the next waypoint in the current grid.
+
+        Known obstacles (occupied cells and echo cells) within a body radius of the segment
+        block it; the first half body radius is skipped (the robot may stand close to a wall
+        after normal move). A small kernel over the cells around the segment only.
+        """
+        if plan.index >= len(plan.path.waypoints_xy_m):
+            return True
+        x1, y1 = plan.path.waypoints_xy_m[plan.index]
+        u0, v0 = self._uv(obs.pose.x_m, obs.pose.y_m)
+        u1, v1 = self._uv(x1, y1)
+        length = math.hypot(u1 - u0, v1 - v0)
+        skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
+        return not tk.segment_blocked_kernel(
+            grid.log_odds,
+            self._echo,
+            grid.model.occupied_threshold,
+            u0 + (u1 - u0) * skip,
+            v0 + (v1 - v0) * skip,
+            u1,
+            v1,
+            self._body_radius_cells,
+        )

@@ -1,0 +1,313 @@
+"""Planning of the topological explorer: graph build, goal choice, A*, frontier bookkeeping.
+
+Part of :class:`toponav.explore.topological.TopologicalExplorer` (see that module's
+docstring for the method): the mixin :class:`FrontierPlanning` decides where to explore
+next. It builds the graph of the configuration space (cautious, then bare), scores goal
+nodes and fallback targets, joins the robot to the graph and plans A*; and it keeps the
+bookkeeping that makes exploration end: exposure and visit counts that give up frontier
+cells the sonars cannot classify, and the one-time re-admission of given-up cells at the
+edge of a large unknown region before ``complete``. The mixin reads and writes the
+explorer's state; it is not an explorer on its own.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy import ndimage
+
+from toponav.explore import graph_nav as gn
+from toponav.explore import plan_kernels as pk
+from toponav.explore import topo_kernels as tk
+from toponav.explore.topo_following import FollowPlan
+from toponav.mapping import OccupancyGrid
+from toponav.types import Observation
+
+
+class FrontierPlanning:
+    """Choosing and planning goals (a mixin of the topological explorer)."""
+
+    def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
+        u, v = self._uv(*xy_m)
+        return int(
+            tk.frontier_count_kernel(
+                grid.log_odds,
+                self._echo,
+                self._ignored,
+                u,
+                v,
+                self._goal_dr,
+                self._goal_dc,
+                grid.model.free_threshold,
+                grid.model.occupied_threshold,
+            )
+        )
+
+    def _count_visit(
+        self, grid: OccupancyGrid, goal_xy_m: tuple[float, float], strikes: int = 1
+    ) -> None:
+        """Frontier cells still in the disc of a goal the robot reached count one visit.
+
+        After ``max_goal_visits`` visits they are given up: the guarantee that no goal can
+        draw the robot back for ever (exposure alone misses cells at the edge of the disc).
+        """
+        frame = grid.frame
+        r, c = (int(a) for a in frame.world_to_cell(*goal_xy_m))
+        rr, cc = r + self._goal_dr, c + self._goal_dc
+        ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
+        rr, cc = rr[ok], cc[ok]
+        hit = self._frontier(grid)[rr, cc]
+        rr, cc = rr[hit], cc[hit]
+        self._visits[rr, cc] += strikes
+        stale = self._visits[rr, cc] >= self.params.max_goal_visits
+        self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
+        self._ignored[rr, cc] |= stale
+
+    def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
+        """Add ``dt_s`` of exposure to the frontier cells in sight near the robot.
+
+        A frontier cell still unknown after ``give_up_exposure_s`` of exposure is given up.
+        "In sight": the straight line from the robot runs through known free cells that never
+        echoed, so a cell seen through a wall the grid cleared by mistake gets no exposure.
+        """
+        u, v = self._uv(x_m, y_m)
+        self._n_given_up += tk.expose_kernel(
+            grid.log_odds,
+            self._echo,
+            self._exposure_s,
+            self._ignored,
+            u,
+            v,
+            self._near_dr,
+            self._near_dc,
+            grid.model.free_threshold,
+            grid.model.occupied_threshold,
+            dt_s,
+            self.params.give_up_exposure_s,
+        )
+
+    def _frontier(self, grid: OccupancyGrid):
+        return gn.frontier_mask(
+            grid.free_mask(),
+            grid.unknown_mask(),
+            self._ignored,
+            min_piece_cells=self.params.min_frontier_piece_cells,
+        )
+
+    # -- planning --------------------------------------------------------------------------------
+    def _replan(self, grid: OccupancyGrid, obs: Observation) -> bool:
+        """Build the graph, choose a goal, plan A*; ``True`` when a path is being followed.
+
+        First on the cautious configuration space (body radius + ``clearance_margin_m``,
+        echo cells as obstacles); when that reaches no goal, once more on the bare one (body
+        radius only, grid obstacles only): a tight door that the margin or a stray echo
+        closes must not end the exploration. Only when both reach nothing is the arena
+        ``complete``.
+        """
+        t = obs.t_s
+        wall0 = time.perf_counter()
+        while True:
+            path, frontier, unknown = self._plan_on(grid, obs, cautious=True)
+            bare = False
+            if path is None and not self._no_join:
+                self._events["bare_replans"] += 1
+                bare = True
+                path, frontier, unknown = self._plan_on(grid, obs, cautious=False)
+            # Nothing reachable: before "complete", take back given-up cells at the edge of a
+            # large unknown region (each only ``max_readmissions`` times, so this ends).
+            if path is not None or self._no_join or not self._readmit(grid):
+                break
+        self._planning_wall_s += time.perf_counter() - wall0
+        if path is not None:
+            self._mode = "follow"
+            # Counted like the on-the-way check counts it (_goal_explored), so the two agree.
+            goal_cells = self._frontier_near(grid, path.goal_xy_m)
+            self._plan = FollowPlan(path, 0, t + self.params.recheck_period_s, goal_cells, bare)
+            return True
+        if self._no_join:
+            # The robot sees no node in a straight line: move on and try again later.
+            self._events["no_join"] += 1
+            self._to_normal(t)
+            return False
+        n_unknown = int(np.count_nonzero(unknown))
+        n_frontier = int(np.count_nonzero(frontier))
+        self._finish(
+            "complete",
+            f"no reachable goal remains: {n_unknown} cells are still unknown "
+            f"({n_frontier} of them next to explored free space, "
+            f"{int(np.count_nonzero(self._ignored))} given up as unobservable), "
+            "none reachable or observable from the graph",
+        )
+        return False
+
+    def _readmit(self, grid: OccupancyGrid) -> bool:
+        """Re-admit given-up frontier cells that border genuinely unexplored space.
+
+        The give-up rules (exposure, visits) cannot tell a speck the sonars never resolve
+        (inside or behind a wall, at a corner) from the entrance of an unexplored quarter
+        that happened to stay unknown while the robot was near. The grid can, once nothing
+        else is left: a cell is re-admitted when it is unknown, next to known free space, in
+        an 8-connected unknown region of at least ``readmit_region_cells`` cells, and in a
+        frontier piece (given-up cells included) at least a body diameter long. Its exposure
+        and visit counts start again. ``True`` when any cell was re-admitted.
+        """
+        unknown = grid.unknown_mask()
+        frontier = unknown & gn.dilate8(grid.free_mask())
+        cand = frontier & self._ignored & (self._readmits < self.params.max_readmissions)
+        if not cand.any():
+            return False
+        eight = np.ones((3, 3), dtype=bool)
+        regions, _ = ndimage.label(unknown, structure=eight)
+        region_cells = np.bincount(regions.ravel())
+        region_cells[0] = 0
+        pieces, _ = ndimage.label(frontier, structure=eight)
+        piece_cells = np.bincount(pieces.ravel())
+        piece_cells[0] = 0
+        take = (
+            cand
+            & (region_cells[regions] >= self._readmit_region)
+            & (piece_cells[pieces] >= self._readmit_width)
+        )
+        n = int(np.count_nonzero(take))
+        if n == 0:
+            return False
+        self._ignored[take] = False
+        self._visits[take] = 0
+        self._exposure_s[take] = 0.0
+        self._readmits[take] += 1
+        near = take
+        for _ in range(self._readmit_width):
+            near = gn.dilate8(near)
+        self._optimistic |= near
+        self._events["readmitted"] += n
+        return True
+
+    def _plan_on(self, grid: OccupancyGrid, obs: Observation, *, cautious: bool):
+        """One graph build + goal choice + A* on the cautious or the bare C-space."""
+        from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
+
+        free = grid.free_mask()
+        occupied = grid.occupied_mask()
+        unknown = ~(free | occupied)
+        radius = self._config_radius_cells if cautious else self._body_radius_cells
+        if cautious:
+            # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
+            free = free & ~self._echo
+            occupied = occupied | self._echo
+        # Unknown cells just past a re-admitted frontier count as free for the C-space: a
+        # narrow known strip through an opening (sonar cones see little through it) must not
+        # keep the robot out of sonar range of the unexplored space behind it. The sonars
+        # still guard the drive in (a wall there blocks the plan and counts as a visit).
+        passable = free | (self._optimistic & unknown)
+        config = pk.config_free_fast(~passable, radius)
+        topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
+        graph = gn.as_simple_graph(topo)
+        self._graph = topo
+        self._decisions += 1
+        n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
+        self._rebuilds.append((float(obs.t_s), n_nodes, n_edges))
+        self._entities = {
+            "grid_cells": int(np.count_nonzero(config)),
+            "graph_nodes": n_nodes,
+            "graph_edges": n_edges,
+        }
+        frontier = gn.frontier_mask(
+            free, unknown, self._ignored, min_piece_cells=self.params.min_frontier_piece_cells
+        )
+        path = self._choose_path(
+            graph,
+            frontier=frontier,
+            free=passable,
+            occupied=occupied,
+            config=config,
+            grid=grid,
+            obs=obs,
+        )
+        return path, frontier, unknown
+
+    def _choose_path(
+        self, graph, *, frontier, free, occupied, config, grid, obs
+    ) -> gn.PlannedPath | None:
+        p = self.params
+        frame = grid.frame
+        ids, xy = gn.node_arrays(graph)
+        goals = gn.goal_node_scores(
+            graph, frontier, frame, radius_m=self._goal_radius_m, min_cells=p.min_goal_cells
+        )
+        robot_xy = (obs.pose.x_m, obs.pose.y_m)
+        # Join the robot through known free space first; a robot pressed against a wall
+        # (normal move) may only have clear lines through cells next to known obstacles.
+        self._no_join = False
+        links: list = []
+        for mask_of in (lambda: ~free, lambda: occupied):
+            blocked = ~pk.config_free_fast(mask_of(), self._body_radius_cells)
+            r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
+            blocked[r, c] = False
+            links = gn.join_candidates(
+                robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates
+            )
+            if links:
+                break
+        covered = np.zeros(frame.shape, dtype=bool)
+        if links:
+            # Fallback targets only in the robot's part of C-space: the nearest C-space cell of
+            # a frontier seen through a door is often a small island of known free space
+            # inside the unexplored room, which no path reaches (the "complete" of office
+            # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
+            config = _reachable_part(config, graph, links, robot_xy, frame)
+        for n in goals:
+            attrs = graph.nodes[n]
+            r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
+            rr, cc = r + self._goal_dr, c + self._goal_dc
+            ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
+            covered[rr[ok], cc[ok]] = True
+        extra = {}
+        targets = gn.fallback_targets(
+            frontier,
+            config,
+            covered,
+            frame,
+            free=free,
+            sense_radius_m=p.fallback_radius_fraction * self._sense_m,
+            min_cells=p.min_goal_cells,
+        )
+        grid_joins = 0
+        for k, (txy, count) in enumerate(targets):
+            tlinks = gn.join_candidates(
+                txy, ids, xy, ~config, frame, max_candidates=p.join_candidates
+            )
+            if tlinks:
+                extra[("target", k)] = (txy, count, tlinks[:1])
+            elif grid_joins < 3:
+                # Behind a door the pruned graph does not reach: join through C-space.
+                grid_joins += 1
+                joined = gn.join_by_grid_path(txy, ids, xy, config, frame)
+                if joined is not None:
+                    extra[("target", k)] = (txy, count, [joined])
+        self._events["fallback_goals"] += len(extra)
+        if not links:
+            self._no_join = bool(goals or extra)
+            return None
+        path = gn.plan_path(
+            graph, links, robot_xy, goals, extra_goals=extra, unknown_bonus_m=p.unknown_bonus_m
+        )
+        if path is not None and p.shortcut_waypoints:
+            path = gn.shortcut_path(path, robot_xy, ~config, frame)
+        return path
+
+
+def _reachable_part(config, graph, links, robot_xy, frame):
+    """The 8-connected components of ``config`` holding the robot or a node it joins."""
+    labels, _ = ndimage.label(config, structure=np.ones((3, 3), dtype=bool))
+    keep = set()
+    r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
+    if 0 <= r < frame.rows and 0 <= c < frame.cols:
+        keep.add(int(labels[r, c]))
+    for node, _dist in links:
+        attrs = graph.nodes[node]
+        r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
+        if 0 <= r < frame.rows and 0 <= c < frame.cols:
+            keep.add(int(labels[r, c]))
+    keep.discard(0)
+    return np.isin(labels, list(keep)) if keep else config
