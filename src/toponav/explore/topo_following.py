@@ -44,16 +44,7 @@ class PlanFollowing:
         if plan is None:
             self._to_normal(t)
             return None
-        index, command, event = follow_step(
-            plan.path.waypoints_xy_m,
-            plan.index,
-            obs.pose,
-            obs.ranges_m,
-            robot=self._robot,
-            geometry=self._geometry,
-            params=self.params.follow,
-        )
-        plan.index = index
+        command, event = self._step_plan(plan, obs)
         if event == "arrived":
             self._events["arrived"] += 1
             self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
@@ -98,10 +89,8 @@ class PlanFollowing:
             return None
         return command
 
-    def _follow_once(self, obs: Observation) -> Command:
-        """The first step of a fresh plan (no second replan in the same step)."""
-        plan = self._plan
-        assert plan is not None
+    def _step_plan(self, plan: FollowPlan, obs: Observation) -> tuple[Command, str]:
+        """Advance ``plan`` by one step of the node-to-node follower; ``(command, event)``."""
         index, command, event = follow_step(
             plan.path.waypoints_xy_m,
             plan.index,
@@ -112,6 +101,13 @@ class PlanFollowing:
             params=self.params.follow,
         )
         plan.index = index
+        return command, event
+
+    def _follow_once(self, obs: Observation) -> Command:
+        """The first step of a fresh plan (no second replan in the same step)."""
+        plan = self._plan
+        assert plan is not None
+        command, event = self._step_plan(plan, obs)
         return command if event == "driving" else Command(0.0, 0.0)
 
     def _goal_explored(self, grid: OccupancyGrid, plan: FollowPlan) -> bool:
