@@ -59,6 +59,16 @@ __all__ = [
 TOUCH_EPS = 1e-9
 
 
+@njit(cache=True, inline="always")
+def _axis_start(p0, d, cell):  # pragma: no cover - compiled
+    """Amanatides-Woo set-up along one axis: step, distance to the first boundary, spacing."""
+    if d > 0.0:
+        return 1, (cell + 1.0 - p0) / d, 1.0 / d
+    if d < 0.0:
+        return -1, (cell - p0) / d, -1.0 / d
+    return 0, math.inf, math.inf
+
+
 @njit(cache=True)
 def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     """Amanatides-Woo ray cast; returns ``(t, normal_u, normal_v)``.
@@ -81,31 +91,8 @@ def cast_ray_kernel(blocked, u0, v0, dir_u, dir_v, max_t):  # noqa: PLR0917
     idx = row * cols + col
     if flat[idx]:
         return 0.0, 0.0, 0.0
-    inf = math.inf
-    if dir_u > 0.0:
-        step_u = 1
-        t_max_u = (col + 1.0 - u0) / dir_u
-        t_delta_u = 1.0 / dir_u
-    elif dir_u < 0.0:
-        step_u = -1
-        t_max_u = (col - u0) / dir_u
-        t_delta_u = -1.0 / dir_u
-    else:
-        step_u = 0
-        t_max_u = inf
-        t_delta_u = inf
-    if dir_v > 0.0:
-        step_v = 1
-        t_max_v = (row + 1.0 - v0) / dir_v
-        t_delta_v = 1.0 / dir_v
-    elif dir_v < 0.0:
-        step_v = -1
-        t_max_v = (row - v0) / dir_v
-        t_delta_v = -1.0 / dir_v
-    else:
-        step_v = 0
-        t_max_v = inf
-        t_delta_v = inf
+    step_u, t_max_u, t_delta_u = _axis_start(u0, dir_u, col)
+    step_v, t_max_v, t_delta_v = _axis_start(v0, dir_v, row)
     stride_v = step_v * cols
     while True:
         if t_max_u < t_max_v:
