@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from toponav.explore.echo_kernels import mark_echo_cells
 from toponav.raycast import segment_is_clear
 
 __all__ = ["expose_kernel", "frontier_count_kernel", "mark_echoes", "segment_blocked_kernel"]
@@ -31,40 +32,14 @@ __all__ = ["expose_kernel", "frontier_count_kernel", "mark_echoes", "segment_blo
 def mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
     """Mark the cell of every sonar echo in ``echo``; clear the cells under the body.
 
-    The occupancy grid can clear a wall that sonars graze (a ray beyond the incidence limit
-    returns max range and "clears" through the wall, design.md section 5). An echo, on the
-    other hand, is only returned by a surface facing the sonar, so the cell one cell behind
-    the echo distance along the sonar axis is kept as an obstacle for planning, until the
-    robot's own body covers it (then it cannot be one). Only echoes nearer than ``range_m``
+    See :mod:`toponav.explore.echo_kernels` for why. The marked cell lies one cell past the
+    echo distance: the nearest ray of a cone meets an oblique wall before the axis does, so
+    the axis point at the echo distance lies up to ~1 cell in front of the surface (at 15 cm
+    and the 30-degree incidence limit of a cone edge). Only echoes nearer than ``range_m``
     are marked: a cone is 15 degrees wide, so a far echo from a corner beside the axis would
     land a cell or two off the surface, into a doorway.
     """
-    rows, cols = echo.shape
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    for k in range(ranges.shape[0]):
-        d = ranges[k]
-        if d >= range_m:  # no echo, or farther than the marking range
-            continue
-        mx = cos_a[k] * ct - sin_a[k] * st
-        my = cos_a[k] * st + sin_a[k] * ct
-        # One cell past the echo distance: the nearest ray of a cone meets an oblique wall
-        # before the axis does, so the axis point at the echo distance lies up to ~1 cell in
-        # front of the surface (at 15 cm and the 30-degree incidence limit of a cone edge).
-        t = body_cells + d / res_m + 1.0
-        c = math.floor(u + t * mx)
-        r = math.floor(v - t * my)
-        if 0 <= r < rows and 0 <= c < cols:
-            echo[r, c] = True
-    b2 = body_cells * body_cells
-    for r in range(
-        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
-    ):
-        for c in range(
-            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
-        ):
-            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
-                echo[r, c] = False
+    mark_echo_cells(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m, 1.0)
 
 
 @njit(cache=True)

@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
+from toponav.explore.echo_kernels import mark_echo_cells
+
 
 @njit(cache=True)
 def clear_in_field(cost, r0, c0, r1, c1):  # pragma: no cover - compiled
@@ -120,35 +122,13 @@ def descend(cost, passable, u, v, lookahead, search):  # noqa: PLR0917  # pragma
 def mark_echoes(hits, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m):  # noqa: PLR0917  # pragma: no cover
     """Record the cell of every echo in ``hits``; clear the cells under the body.
 
-    Returns the number of cells newly marked.
+    Half a cell past the echo distance: the reflecting face is at ``d``, its cell behind.
+    Returns the number of cells newly marked (see
+    :func:`toponav.explore.echo_kernels.mark_echo_cells`).
     """
-    rows, cols = hits.shape
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    added = 0
-    for k in range(ranges.shape[0]):
-        d = ranges[k]
-        if d >= range_m:
-            continue
-        mx = cos_a[k] * ct - sin_a[k] * st
-        my = cos_a[k] * st + sin_a[k] * ct
-        # Half a cell past the echo distance: the reflecting face is at d, its cell behind.
-        t = body_cells + d / res_m + 0.5
-        c = math.floor(u + t * mx)
-        r = math.floor(v - t * my)
-        if 0 <= r < rows and 0 <= c < cols and not hits[r, c]:
-            hits[r, c] = True
-            added += 1
-    b2 = body_cells * body_cells
-    for r in range(
-        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
-    ):
-        for c in range(
-            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
-        ):
-            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
-                hits[r, c] = False
-    return added
+    return mark_echo_cells(
+        hits, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m, 0.5
+    )
 
 
 @njit(cache=True)

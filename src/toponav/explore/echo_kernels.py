@@ -1,0 +1,56 @@
+"""The sticky layer of near sonar echoes, shared by the explorers.
+
+The occupancy grid can clear a wall that sonars graze (a ray beyond the incidence limit
+returns max range and "clears" through the wall, design.md section 5). An echo, on the other
+hand, is only returned by a surface facing the sonar, so explorers keep the cell just behind
+each near echo as an obstacle for planning, until the robot's own body covers it (then it
+cannot be one). How far behind the echo distance the marked cell lies is each explorer's
+choice (``behind_cells``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["mark_echo_cells"]
+
+
+@njit(cache=True)
+def mark_echo_cells(  # noqa: PLR0917  # pragma: no cover - compiled
+    marks, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m, behind_cells
+):
+    """Mark the cell of every echo nearer than ``range_m``; clear the cells under the body.
+
+    Parameters are plain arrays and floats in image coordinates (``u`` column-like, ``v``
+    row-like, cells): ``cos_a``/``sin_a`` are the sonar mount angles, ``body_cells`` the body
+    radius (sensors sit on the rim), and the marked cell lies ``behind_cells`` past the echo
+    distance along the sonar axis. Returns the number of cells newly marked.
+    """
+    rows, cols = marks.shape
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    added = 0
+    for k in range(ranges.shape[0]):
+        d = ranges[k]
+        if d >= range_m:  # no echo, or farther than the marking range
+            continue
+        mx = cos_a[k] * ct - sin_a[k] * st
+        my = cos_a[k] * st + sin_a[k] * ct
+        t = body_cells + d / res_m + behind_cells
+        c = math.floor(u + t * mx)
+        r = math.floor(v - t * my)
+        if 0 <= r < rows and 0 <= c < cols and not marks[r, c]:
+            marks[r, c] = True
+            added += 1
+    b2 = body_cells * body_cells
+    for r in range(
+        max(math.floor(v - body_cells), 0), min(math.floor(v + body_cells), rows - 1) + 1
+    ):
+        for c in range(
+            max(math.floor(u - body_cells), 0), min(math.floor(u + body_cells), cols - 1) + 1
+        ):
+            if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
+                marks[r, c] = False
+    return added
