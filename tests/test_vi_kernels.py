@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from toponav.explore.costfield import exact_cost_field
+from toponav.explore.echo_kernels import hold_echoes
 from toponav.explore.vi_kernels import (
     clear_in_field,
     descend,
-    hold_echoes,
     mark_echoes,
     stamp_disc,
 )

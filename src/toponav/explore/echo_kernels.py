@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-__all__ = ["mark_echo_cells"]
+__all__ = ["hold_echoes", "mark_echo_cells"]
 
 
 @njit(cache=True)
@@ -54,3 +54,15 @@ def mark_echo_cells(  # noqa: PLR0917  # pragma: no cover - compiled
             if (r + 0.5 - v) ** 2 + (c + 0.5 - u) ** 2 < b2:
                 marks[r, c] = False
     return added
+
+
+@njit(cache=True)
+def hold_echoes(held, ranges, growth_m):  # pragma: no cover - compiled
+    """``held = min(ranges, held + growth)``: a near echo fades out over a few steps.
+
+    Under the incidence rule a wall seen at a grazing angle echoes on one step and not the
+    next; the avoidance term must not forget it in between.
+    """
+    for k in range(ranges.shape[0]):
+        grown = held[k] + growth_m
+        held[k] = ranges[k] if ranges[k] < grown else grown

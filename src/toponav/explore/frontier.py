@@ -42,6 +42,7 @@ from toponav.explore.behaviours import (
     sonar_geometry,
 )
 from toponav.explore.costfield import configuration_space, sweep_cost_field
+from toponav.explore.echo_kernels import hold_echoes
 from toponav.explore.frontiers import (
     cluster_frontiers,
     descend_path,
@@ -459,7 +460,7 @@ class FrontierExplorer:
         if self._held is None or self._held.shape != obs.ranges_m.shape:
             self._held = np.array(obs.ranges_m, dtype=float)
         else:
-            np.minimum(obs.ranges_m, self._held + self.params.echo_relax_m, out=self._held)
+            hold_echoes(self._held, obs.ranges_m, self.params.echo_relax_m)
         ranges = self._held
         ax, ay, _ = avoidance_vector(
             ranges, self._geometry, influence_m=self.params.avoid_influence_m

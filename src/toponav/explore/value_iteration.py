@@ -45,7 +45,8 @@ from toponav.explore.behaviours import (
     sonar_geometry,
 )
 from toponav.explore.costfield import CostField, cost_to_unexplored, disc_offsets
-from toponav.explore.vi_kernels import descend, hold_echoes, mark_echoes, stamp_disc
+from toponav.explore.echo_kernels import hold_echoes
+from toponav.explore.vi_kernels import descend, mark_echoes, stamp_disc
 from toponav.types import Command
 
 

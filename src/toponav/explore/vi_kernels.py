@@ -149,15 +149,3 @@ def stamp_disc(mask, u, v, radius_cells):  # pragma: no cover - compiled
                 mask[r, c] = True
                 added += 1
     return added
-
-
-@njit(cache=True)
-def hold_echoes(held, ranges, growth_m):  # pragma: no cover - compiled
-    """``held = min(ranges, held + growth)``: a near echo fades out over a few steps.
-
-    Under the incidence rule a wall seen at a grazing angle echoes on one step and not the
-    next; the avoidance term must not forget it in between.
-    """
-    for k in range(ranges.shape[0]):
-        grown = held[k] + growth_m
-        held[k] = ranges[k] if ranges[k] < grown else grown
