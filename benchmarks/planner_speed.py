@@ -142,8 +142,8 @@ BENCHES: dict[str, Callable[[str, OccupancyGrid, int], dict[str, Any]]] = {
 }
 
 
-def whole_run_rtf(arena: str) -> tuple[float, float, float, float]:
-    """Simulated / wall seconds of one topological exploration (seed 0), on one core.
+def whole_run_rtf(arena: str, seed: int) -> tuple[float, float, float, float]:
+    """Simulated / wall seconds of one topological exploration, on one core.
 
     First through ``run_episode`` (the harness also judges coverage against the ground truth
     every 0.5 s), then the bare loop of simulator step, grid update and explorer decision;
@@ -155,14 +155,14 @@ def whole_run_rtf(arena: str) -> tuple[float, float, float, float]:
     from toponav.simulator import Simulator  # noqa: PLC0415
     from toponav.world.reachability import sample_start_pose  # noqa: PLC0415
 
-    result = run_episode(EpisodeConfig(world=arena, planner="topological", seed=0))
+    result = run_episode(EpisodeConfig(world=arena, planner="topological", seed=seed))
     world = load_world(arena)
-    start = sample_start_pose(world, ROBOT.body_radius_m, 0)
-    sim = Simulator(world, ROBOT, seed=0)
+    start = sample_start_pose(world, ROBOT.body_radius_m, seed)
+    sim = Simulator(world, ROBOT, seed=seed)
     grid = OccupancyGrid(world.frame, ROBOT)
     explorer = TopologicalExplorer()
     t0 = time.perf_counter()
-    obs = sim.reset(seed=0, start=start)
+    obs = sim.reset(seed=seed, start=start)
     grid.update(obs.pose, obs.ranges_m)
     explorer.reset(ROBOT)
     deciding = 0.0
@@ -182,6 +182,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--arenas", default=",".join(arena_names()))
     parser.add_argument("--no-runs", action="store_true", help="skip the whole-run timings")
+    parser.add_argument("--run-seeds", default="0,1,2,3,4", help="seeds of the whole runs")
     args = parser.parse_args()
     rows = []
     for arena in args.arenas.split(","):
@@ -218,14 +219,27 @@ def main() -> None:
         f"{statistics.median(r['cells'] / max(r['nodes'], 1) for r in topo):.0f}"
     )
     if not args.no_runs:
+        seeds = [int(seed) for seed in args.run_seeds.split(",")]
+        print(f"topological whole runs, seeds {args.run_seeds} (real-time factors; "
+              "median and worst per arena)")  # fmt: skip
+        every_bare = []
         for arena in args.arenas.split(","):
-            harness, bare, ceiling, planning = whole_run_rtf(arena)
+            runs = [whole_run_rtf(arena, seed) for seed in seeds]
+            harness, bare, ceiling, planning = (list(column) for column in zip(*runs, strict=True))
+            every_bare.extend(bare)
+            med = statistics.median
             print(
-                f"topological whole run, {arena}: {harness:.0f}x real time through run_episode, "
-                f"{bare:.0f}x for simulator + grid + explorer alone (target >= 1000x: "
-                f"{'met' if bare >= 1000 else 'MISSED'}); simulator + grid without the "
-                f"explorer {ceiling:.0f}x; graph planning {planning:.0%} of the explorer's time"
+                f"  {arena:12s} run_episode {med(harness):5.0f}x (worst {min(harness):5.0f}x); "
+                f"simulator + grid + explorer {med(bare):5.0f}x (worst {min(bare):5.0f}x); "
+                f"simulator + grid alone {med(ceiling):5.0f}x; planning {med(planning):.0%} of "
+                "the explorer's time"
             )
+        worst = min(every_bare)
+        print(
+            f"topological whole run: median {statistics.median(every_bare):.0f}x, worst "
+            f"{worst:.0f}x real time for simulator + grid + explorer (target >= 1000x: "
+            f"{'met' if worst >= 1000 else 'MISSED'})"
+        )
 
 
 if __name__ == "__main__":
