@@ -16,6 +16,7 @@ import yaml
 from numpy.typing import NDArray
 
 from toponav.errors import InvalidParameterError, MapFormatError, UnknownNameError
+from toponav.yaml_io import safe_load_yaml
 
 
 @dataclass(frozen=True)
@@ -200,7 +201,7 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
             raise UnknownNameError("robot profile", str(name_or_path), robot_profile_names())
         source = str(name_or_path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = safe_load_yaml(path.read_text())
     except yaml.YAMLError as exc:
         raise MapFormatError(f"{source}: not valid YAML ({exc})") from exc
     return robot_from_mapping(data, source=source)

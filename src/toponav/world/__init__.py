@@ -16,6 +16,7 @@ from toponav.world.core import World
 from toponav.world.houseexpo import load_houseexpo
 from toponav.world.maze_text import load_maze_text
 from toponav.world.ros_map import RosMap, load_ros_map
+from toponav.yaml_io import safe_load_yaml
 
 __all__ = [
     "RosMap",
@@ -38,7 +39,7 @@ def _yaml_kind(path: Path) -> str:
     if not path.is_file():
         raise MapFormatError(f"{path}: file not found")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = safe_load_yaml(path.read_text(encoding="utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{path}: not valid YAML ({first})") from exc

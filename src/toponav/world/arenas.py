@@ -35,6 +35,7 @@ from toponav.frame import GridFrame
 from toponav.world.core import World
 from toponav.world.maze_text import parse_maze_text
 from toponav.world.rasterize import Circle, Polygon, Segment, rasterize
+from toponav.yaml_io import safe_load_yaml
 
 _TOP_KEYS = {"name", "description", "size_m", "outer_wall_m", "wall_m", "solid", "shapes"}
 
@@ -226,7 +227,7 @@ def load_arena_file(path: str | Path, *, resolution_m: float = 0.01) -> World:
     if not path.is_file():
         raise MapFormatError(f"{path}: arena file not found")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = safe_load_yaml(path.read_text(encoding="utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{path}: not valid YAML ({first})") from exc

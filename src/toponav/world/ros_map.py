@@ -29,6 +29,7 @@ from PIL import Image, UnidentifiedImageError
 from toponav.errors import MapFormatError
 from toponav.frame import GridFrame
 from toponav.world.core import World
+from toponav.yaml_io import safe_load_yaml
 
 MODES = ("trinary", "scale", "raw")
 _REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
@@ -95,7 +96,7 @@ def _parse_yaml(path: Path) -> dict:
     if not path.is_file():
         raise MapFormatError(f"{path}: map yaml file not found")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = safe_load_yaml(path.read_text(encoding="utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{path}: not valid YAML ({first})") from exc
