@@ -108,15 +108,25 @@ def avoidance_vector(
         forward clearance ``min(range / cos(phi))`` over the front sector (``inf`` if that
         sector has no sonar).
     """
-    ax, ay, front = _avoid_kernel(
+    # The kernel's float64 results come back as Python floats already.
+    return _avoid_kernel(
         ranges_m, geometry.cos_a, geometry.sin_a, influence_m, math.cos(front_half_angle_rad)
     )
-    return float(ax), float(ay), float(front)
 
 
 def wrap_angle(angle_rad: float) -> float:
     """``angle_rad`` wrapped to ``[-pi, pi)``."""
     return (angle_rad + math.pi) % _TWO_PI - math.pi
+
+
+def clamp(value: float, low: float, high: float) -> float:
+    """``max(low, min(high, value))``, the same float, without the builtins' call cost.
+
+    The per-step controllers clamp a few times every 32 ms step, where the two builtin
+    calls cost several times the comparisons.
+    """
+    value = value if value < high else high
+    return value if value > low else low
 
 
 @dataclass(frozen=True)
@@ -198,8 +208,7 @@ def heading_command(
     """
     err = (desired_heading_rad - theta_rad + math.pi) % _TWO_PI - math.pi
     w_max = robot.max_turn_rate_radps
-    omega = params.turn_gain_per_s * err
-    omega = max(-w_max, min(w_max, omega))
+    omega = clamp(params.turn_gain_per_s * err, -w_max, w_max)
     v_top = robot.max_speed_mps
     if abs(err) >= params.turn_in_place_rad:
         v = 0.0
@@ -209,8 +218,10 @@ def heading_command(
     if front_m < params.slow_distance_m:
         span = params.slow_distance_m - params.stop_distance_m
         v *= max(0.0, (front_m - params.stop_distance_m) / span)
-    v = min(v, v_top - abs(omega) * robot.axle_length_m * 0.5)
-    return Command(max(0.0, v), omega)
+    # Conditional expressions for min(v, cap) and max(0, v): the same floats, cheaper.
+    cap = v_top - abs(omega) * robot.axle_length_m * 0.5
+    v = cap if cap < v else v
+    return Command(v if v > 0.0 else 0.0, omega)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from toponav.explore.behaviours import (
     DriveParams,
     SonarGeometry,
     avoidance_vector,
+    clamp,
     heading_command,
     wrap_angle,
 )
@@ -56,12 +57,11 @@ def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command
     budget, so a clamped command still turns the way it was asked (the simulator would
     otherwise clip each wheel and change the curvature).
     """
-    v_max = robot.max_speed_mps
-    half_axle = robot.axle_length_m / 2.0
-    omega = max(-robot.max_turn_rate_radps, min(robot.max_turn_rate_radps, omega_radps))
-    budget = max(v_max - abs(omega) * half_axle, 0.0)
-    v = max(-budget, min(budget, v_mps))
-    return Command(v, omega)
+    w_max = robot.max_turn_rate_radps
+    omega = clamp(omega_radps, -w_max, w_max)
+    budget = robot.max_speed_mps - abs(omega) * (robot.axle_length_m / 2.0)
+    budget = 0.0 if budget < 0.0 else budget  # max(budget, 0.0), the same float
+    return Command(clamp(v_mps, -budget, budget), omega)
 
 
 @njit(cache=True)
@@ -94,9 +94,8 @@ def sonar_travel_m(
     Echoes of sonars more than ``max_angle_rad`` off the heading are ignored; without any
     echo the result is ``inf``. See the module docstring for the plane model.
     """
-    return float(
-        _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
-    )
+    # (The kernels' float64 results come back as Python floats.)
+    return _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
 
 
 def swept_travel_m(
@@ -113,15 +112,13 @@ def swept_travel_m(
     ``x - sqrt(r'^2 - y^2)`` of travel. Unlike :func:`sonar_travel_m` this ignores the jambs
     of a door the robot drives through, and a wall it drives along.
     """
-    return float(
-        _swept_travel_kernel(
-            ranges_m,
-            geometry.cos_a,
-            geometry.sin_a,
-            geometry.range_m,
-            body_radius_m,
-            body_radius_m + lateral_margin_m,
-        )
+    return _swept_travel_kernel(
+        ranges_m,
+        geometry.cos_a,
+        geometry.sin_a,
+        geometry.range_m,
+        body_radius_m,
+        body_radius_m + lateral_margin_m,
     )
 
 
@@ -151,6 +148,13 @@ class FollowParams:
     block_distance_m: float = 0.02
     block_lateral_margin_m: float = 0.004
 
+    @functools.cached_property
+    def drive(self) -> DriveParams:
+        """The :class:`DriveParams` of the heading control (built once, not every step)."""
+        return DriveParams(
+            turn_gain_per_s=self.heading_gain_per_s, turn_in_place_rad=self.turn_in_place_rad
+        )
+
 
 def follow_step(
     waypoints_xy_m: tuple[tuple[float, float], ...],
@@ -173,29 +177,24 @@ def follow_step(
     event : {"driving", "arrived", "blocked"}
         ``blocked`` when the sonars see an obstacle on the straight segment ahead.
     """
-    while index < len(waypoints_xy_m):
+    x, y, theta = pose.x_m, pose.y_m, pose.theta_rad
+    count = len(waypoints_xy_m)
+    while index < count:
         tx, ty = waypoints_xy_m[index]
-        dist = math.hypot(tx - pose.x_m, ty - pose.y_m)
+        dist = math.hypot(tx - x, ty - y)
         if dist > params.arrive_tolerance_m:
             break
         index += 1
     else:
         return index, Command(0.0, 0.0), "arrived"
-    heading = math.atan2(ty - pose.y_m, tx - pose.x_m)
-    if abs(wrap_angle(heading - pose.theta_rad)) <= params.turn_in_place_rad:
+    heading = math.atan2(ty - y, tx - x)
+    if abs(wrap_angle(heading - theta)) <= params.turn_in_place_rad:
         travel = swept_travel_m(
             ranges_m, geometry, robot.body_radius_m, params.block_lateral_margin_m
         )
         if travel < params.block_distance_m and travel < dist:
             return index, Command(0.0, 0.0), "blocked"
-    drive = _drive_params(params.heading_gain_per_s, params.turn_in_place_rad)
-    return index, heading_command(pose.theta_rad, heading, robot, drive), "driving"
-
-
-@functools.lru_cache(maxsize=8)
-def _drive_params(gain_per_s: float, turn_in_place_rad: float) -> DriveParams:
-    # Built once per tuning, not per 32 ms step (its validation costs more than the step).
-    return DriveParams(turn_gain_per_s=gain_per_s, turn_in_place_rad=turn_in_place_rad)
+    return index, heading_command(theta, heading, robot, params.drive), "driving"
 
 
 @dataclass(frozen=True)

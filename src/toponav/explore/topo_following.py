@@ -33,7 +33,6 @@ class FollowPlan:
     bare: bool = False  # planned on the bare C-space (no margin, no echo cells)
 
 
-
 class PlanFollowing:
     """Following the plan (a mixin of the topological explorer)."""
 
@@ -128,19 +127,17 @@ class PlanFollowing:
         """
         u, v = self._uv(pose.x_m, pose.y_m)
         du, dv = math.cos(pose.theta_rad), -math.sin(pose.theta_rad)
-        radius = self._body_radius_cells
-        a, b = 0.5 * radius, radius + 1.0
-        return bool(
-            tk.segment_blocked_kernel(
-                grid.log_odds,
-                self._echo,
-                grid.model.occupied_threshold,
-                u + a * du,
-                v + a * dv,
-                u + b * du,
-                v + b * dv,
-                max(0.7 * radius - 0.7071, 0.0),
-            )
+        a, b = self._front_span_cells
+        lo = self._log_odds(grid)
+        return tk.segment_blocked_kernel(
+            lo,
+            self._echo,
+            self._occupied_threshold,
+            u + a * du,
+            v + a * dv,
+            u + b * du,
+            v + b * dv,
+            self._front_halfwidth_cells,
         )
 
     def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: FollowPlan) -> bool:
@@ -157,10 +154,11 @@ class PlanFollowing:
         u1, v1 = self._uv(x1, y1)
         length = math.hypot(u1 - u0, v1 - v0)
         skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
+        lo = self._log_odds(grid)
         return not tk.segment_blocked_kernel(
-            grid.log_odds,
+            lo,
             self._echo,
-            grid.model.occupied_threshold,
+            self._occupied_threshold,
             u0 + (u1 - u0) * skip,
             v0 + (v1 - v0) * skip,
             u1,

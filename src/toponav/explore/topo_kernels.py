@@ -59,16 +59,9 @@ def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, 
     left = max(c0 - k, 0)
     h = min(r0 + k + 1, rows) - top
     w = min(c0 + k + 1, cols) - left
-    # Sight blockers: anything not known free, and echo cells grown by one (no gaps).
-    blocked = np.zeros((h, w), dtype=np.bool_)
-    for i in range(h):
-        for j in range(w):
-            if lo[top + i, left + j] >= free_thr:
-                blocked[i, j] = True
-            if echo[top + i, left + j]:
-                for a in range(max(i - 1, 0), min(i + 2, h)):
-                    for b in range(max(j - 1, 0), min(j + 2, w)):
-                        blocked[a, b] = True
+    # The window of sight blockers is built for the first frontier cell to look at: most
+    # samples of an explored neighbourhood have none.
+    blocked = np.zeros((0, 0), dtype=np.bool_)
     added = 0
     for i in range(dr.shape[0]):
         r = r0 + dr[i]
@@ -85,6 +78,8 @@ def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, 
                     next_to_free = True
         if not next_to_free:
             continue
+        if blocked.shape[0] == 0:
+            blocked = _sight_blockers(lo, echo, top, left, h, w, free_thr)
         du = c + 0.5 - u
         dv = r + 0.5 - v
         length = math.sqrt(du * du + dv * dv)
@@ -98,6 +93,26 @@ def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, 
             ignored[r, c] = True
             added += 1
     return added
+
+
+@njit(cache=True)
+def _sight_blockers(lo, echo, top, left, h, w, free_thr):  # noqa: PLR0917  # pragma: no cover
+    """Sight blockers on a window: anything not known free, and echo cells grown by one."""
+    blocked = np.empty((h, w), dtype=np.bool_)
+    # Row by row: a branch-free first pass, then the (few) echo cells.
+    for i in range(h):
+        lo_row = lo[top + i]
+        row = blocked[i]
+        for j in range(w):
+            row[j] = lo_row[left + j] >= free_thr
+    for i in range(h):
+        echo_row = echo[top + i]
+        for j in range(w):
+            if echo_row[left + j]:
+                for a in range(max(i - 1, 0), min(i + 2, h)):
+                    for b in range(max(j - 1, 0), min(j + 2, w)):
+                        blocked[a, b] = True
+    return blocked
 
 
 @njit(cache=True)

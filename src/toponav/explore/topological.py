@@ -84,6 +84,9 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         """Forget every plan and counter; ``robot`` is the body being driven."""
         self._robot = robot
         self._geometry = sonar_geometry(robot)
+        # The robot's limits as plain floats (its properties are recomputed on every read).
+        self._max_speed_mps = robot.max_speed_mps
+        self._max_turn_radps = robot.max_turn_rate_radps
         self._clear()
 
     def _clear(self) -> None:
@@ -98,6 +101,8 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         self._samples: list[tuple[float, int]] = []
         self._next_sample_s = -math.inf
         self._phase_start_s = 0.0
+        self._stall_memo: dict[str, bool] = {}  # verdicts of _stalled until samples change
+        self._grid = None  # the grid whose log-odds view _log_odds holds
         self._last_growth_s = 0.0
         self._best_known = -1
         self._blocked_times: list[float] = []
@@ -165,9 +170,10 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         if obs.collided and self._mode == "normal":
             # Pushing against something the sonars do not see: turn away in place first.
             # Back off along the path just driven (known free) for a moment, then turn.
-            rate = self._robot.max_turn_rate_radps
             self._back_until_s = t + _CONTACT_BACKOFF_S
-            self._spin_until_s = self._back_until_s + self.params.contact_turn_rad / rate
+            self._spin_until_s = (
+                self._back_until_s + self.params.contact_turn_rad / self._max_turn_radps
+            )
             self._spin_dir = 1.0 if self._turn >= 0 else -1.0
         elif t >= self._spin_until_s and (
             swept_travel_m(obs.ranges_m, self._geometry, self._robot.body_radius_m)
@@ -181,20 +187,16 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             left = float(np.sum(room[self._geometry.sin_a > 1e-9]))
             right = float(np.sum(room[self._geometry.sin_a < -1e-9]))
             self._spin_dir = 1.0 if left >= right else -1.0
-            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / (
-                self._robot.max_turn_rate_radps
-            )
+            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
         elif t >= self._spin_until_s and self._front_blocked(grid, pose):
             # A known wall (grid or echo) right in front that the sonars miss (a post
             # between two cones, a corner at a grazing angle): turn before touching it.
-            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / (
-                self._robot.max_turn_rate_radps
-            )
+            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
             self._spin_dir = 1.0 if self._turn >= 0 else -1.0
         if t < self._back_until_s:
-            return Command(-0.5 * self._robot.max_speed_mps, 0.0)
+            return Command(-0.5 * self._max_speed_mps, 0.0)
         if t < self._spin_until_s:
-            return Command(0.0, self._spin_dir * self._robot.max_turn_rate_radps)
+            return Command(0.0, self._spin_dir * self._max_turn_radps)
         command, self._turn = normal_move(
             obs.ranges_m, self._robot, self._geometry, self.params.normal, self._turn
         )
@@ -278,6 +280,23 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             self._readmit_region = p.readmit_region_cells
         self._readmit_width = max(1, math.ceil(2 * self._body_radius_cells))
         self._goal_dr, self._goal_dc = gn.disc_offsets(self._goal_radius_m / res)
+        # The strip checked by _front_blocked: from half a body radius to a cell past the
+        # rim along the heading, 0.7 body radii wide (cells).
+        radius = self._body_radius_cells
+        self._front_span_cells = (0.5 * radius, radius + 1.0)
+        self._front_halfwidth_cells = max(0.7 * radius - 0.7071, 0.0)
+
+    def _log_odds(self, grid: OccupancyGrid) -> np.ndarray:
+        """``grid.log_odds``: one read-only view of the grid's array serves every step.
+
+        The grid updates its array in place, so the view always shows the current map;
+        making a fresh view (and flagging it read-only) cost more than the kernels it feeds.
+        """
+        if grid is not self._grid:
+            self._grid = grid
+            self._lo_view = grid.log_odds
+            self._occupied_threshold = grid.model.occupied_threshold
+        return self._lo_view
 
     def _uv(self, x_m: float, y_m: float) -> tuple[float, float]:
         """``frame.world_to_image`` of one point, the same floats without the array calls."""
@@ -290,6 +309,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             self._expose(grid, obs.pose.x_m, obs.pose.y_m, t - self._samples[-1][0])
         known = grid.known_count()
         self._samples.append((t, known))
+        self._stall_memo.clear()
         self._next_sample_s = t + self.params.growth_sample_s
         # Keep a little more than one window of samples.
         horizon = t - self.params.growth_window_s - 2 * self.params.growth_sample_s
@@ -318,13 +338,29 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             early = self.params.early_stall_s
             if early is None or elapsed < early:
                 return False
-            t_now, k_now = self._samples[-1]
-            for ts, k in self._samples:
-                if ts >= self._phase_start_s:
-                    span = t_now - ts
-                    rate = self.params.early_stall_fraction * self._growth_min / window
-                    return span >= early - 1e-9 and k_now - k < rate * span
-            return False
+            # Past these tests of the time, the verdict depends on the samples and the
+            # phase start only: judge once per sample (a normal-move step asks every 32 ms).
+            verdict = self._stall_memo.get("early")
+            if verdict is None:
+                verdict = self._stall_memo["early"] = self._early_stall(window, early)
+            return verdict
+        verdict = self._stall_memo.get("window")
+        if verdict is None:
+            verdict = self._stall_memo["window"] = self._window_stall(window)
+        return verdict
+
+    def _early_stall(self, window: float, early: float) -> bool:
+        """The early test of :meth:`_stalled`: the growth rate since the phase began."""
+        t_now, k_now = self._samples[-1]
+        for ts, k in self._samples:
+            if ts >= self._phase_start_s:
+                span = t_now - ts
+                rate = self.params.early_stall_fraction * self._growth_min / window
+                return span >= early - 1e-9 and k_now - k < rate * span
+        return False
+
+    def _window_stall(self, window: float) -> bool:
+        """The window test of :meth:`_stalled`: the growth over the last whole window."""
         t_now, k_now = self._samples[-1]
         # The latest sample a whole window old (samples are in time order).
         for ts, k in reversed(self._samples):
@@ -337,11 +373,13 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         self._plan = None
         self._turn = 0
         self._phase_start_s = t
+        self._stall_memo.clear()
 
     def _finish(self, state: str, reason: str) -> None:
         self._mode = "done"
         self._plan = None
         self._status = ExplorerStatus(state, reason)  # type: ignore[arg-type]
+
 
 def _jsonable(value: Any) -> Any:
     if isinstance(value, dict):
