@@ -56,7 +56,8 @@ def sonar_geometry(robot: RobotSpec) -> SonarGeometry:
 
 
 @njit(cache=True)
-def _avoid_kernel(ranges, cos_a, sin_a, influence_m, front_cos):  # pragma: no cover - compiled
+def avoid_kernel(ranges, cos_a, sin_a, influence_m, front_cos):  # pragma: no cover - compiled
+    """The loop of :func:`avoidance_vector` (also called from other kernels)."""
     ax = 0.0
     ay = 0.0
     front = np.inf
@@ -109,7 +110,7 @@ def avoidance_vector(
         sector has no sonar).
     """
     # The kernel's float64 results come back as Python floats already.
-    return _avoid_kernel(
+    return avoid_kernel(
         ranges_m, geometry.cos_a, geometry.sin_a, influence_m, math.cos(front_half_angle_rad)
     )
 

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from toponav.explore.behaviours import (
     DriveParams,
     SonarGeometry,
-    avoidance_vector,
+    avoid_kernel,
     clamp,
     heading_command,
     wrap_angle,
@@ -44,6 +44,8 @@ __all__ = [
     "follow_step",
     "limit_command",
     "normal_move",
+    "normal_readings",
+    "roomier_side",
     "sonar_travel_m",
     "swept_travel_m",
     "wrap_angle",
@@ -189,8 +191,14 @@ def follow_step(
         return index, Command(0.0, 0.0), "arrived"
     heading = math.atan2(ty - y, tx - x)
     if abs(wrap_angle(heading - theta)) <= params.turn_in_place_rad:
-        travel = swept_travel_m(
-            ranges_m, geometry, robot.body_radius_m, params.block_lateral_margin_m
+        radius = robot.body_radius_m
+        travel = _swept_travel_kernel(  # swept_travel_m, one Python call less per step
+            ranges_m,
+            geometry.cos_a,
+            geometry.sin_a,
+            geometry.range_m,
+            radius,
+            radius + params.block_lateral_margin_m,
         )
         if travel < params.block_distance_m and travel < dist:
             return index, Command(0.0, 0.0), "blocked"
@@ -228,12 +236,49 @@ class NormalMoveParams:
     sector_rad: float = math.radians(80.0)
 
 
+@njit(cache=True)
+def _normal_readings_kernel(ranges, cos_a, sin_a, range_m, radius, cos_limit, influence_m):  # noqa: PLR0917  # pragma: no cover
+    swept = _swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, radius)
+    travel = _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit)
+    # No front sector (a cosine above 1): normal move uses the push only.
+    ax, ay, _front = avoid_kernel(ranges, cos_a, sin_a, influence_m, 2.0)
+    return swept, travel, ax, ay
+
+
+def normal_readings(
+    ranges_m: NDArray[np.float64],
+    geometry: SonarGeometry,
+    body_radius_m: float,
+    params: NormalMoveParams,
+) -> tuple[float, float, float, float]:
+    """What a normal-move step reads from the sonars, in one kernel call.
+
+    Returns
+    -------
+    (swept_m, travel_m, push_x, push_y) : tuple of float
+        :func:`swept_travel_m` without lateral margin (the touching test), the drivable
+        distance :func:`sonar_travel_m` over ``params.sector_rad``, and the push of
+        :func:`toponav.explore.behaviours.avoidance_vector` at ``params.side_distance_m``.
+    """
+    return _normal_readings_kernel(
+        ranges_m,
+        geometry.cos_a,
+        geometry.sin_a,
+        geometry.range_m,
+        body_radius_m,
+        math.cos(params.sector_rad),
+        params.side_distance_m,
+    )
+
+
 def normal_move(
     ranges_m: NDArray[np.float64],
     robot: RobotSpec,
     geometry: SonarGeometry,
     params: NormalMoveParams,
     turn_sign: int,
+    *,
+    readings: tuple[float, float, float, float] | None = None,
 ) -> tuple[Command, int]:
     """The normal-move behaviour: straight ahead, turning away from what the sonars see.
 
@@ -248,6 +293,8 @@ def normal_move(
     turn_sign : int
         ``0`` when driving; ``+1`` / ``-1`` while turning on the spot counter-clockwise /
         clockwise (kept until the way ahead is clear again).
+    readings : tuple of float, optional
+        :func:`normal_readings` of these ranges, when the caller has read them already.
 
     Returns
     -------
@@ -255,22 +302,34 @@ def normal_move(
     turn_sign : int
         The new turning state.
     """
-    travel = sonar_travel_m(ranges_m, geometry, max_angle_rad=params.sector_rad)
+    if readings is None:
+        readings = normal_readings(ranges_m, geometry, robot.body_radius_m, params)
+    _swept, travel, ax, ay = readings
     if turn_sign != 0:
         if travel > params.clear_distance_m:
             turn_sign = 0
         else:
             return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
     if travel < params.avoid_distance_m:
-        # Turn towards the side whose sonars report more room (left = positive angles).
-        # (The sonar straight behind has sin = 1e-16: neither side.)
-        room = np.minimum(ranges_m, geometry.range_m)
-        left = float(np.sum(room[geometry.sin_a > 1e-9]))
-        right = float(np.sum(room[geometry.sin_a < -1e-9]))
-        turn_sign = 1 if left >= right else -1
+        turn_sign = roomier_side(ranges_m, geometry)
         return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
-    # The shared avoidance term: a push away from near echoes, added to the heading.
-    ax, ay, _front = avoidance_vector(ranges_m, geometry, influence_m=params.side_distance_m)
-    omega = params.side_gain_radps * math.atan2(ay, max(1.0 + ax, 0.05))
-    slow = min(1.0, max(0.3, travel / params.slow_distance_m))
+    # The shared avoidance term (ax, ay): a push away from near echoes, added to the heading.
+    # Conditional expressions for max(1 + ax, 0.05) and min(1, max(0.3, .)): same floats.
+    ahead = 1.0 + ax
+    omega = params.side_gain_radps * math.atan2(ay, 0.05 if ahead < 0.05 else ahead)
+    slow = travel / params.slow_distance_m
+    slow = slow if slow > 0.3 else 0.3
+    slow = slow if slow < 1.0 else 1.0
     return limit_command(robot.max_speed_mps * slow, omega, robot), 0
+
+
+def roomier_side(ranges_m: NDArray[np.float64], geometry: SonarGeometry) -> int:
+    """``+1`` when the sonars on the left (positive angles) report more room, else ``-1``.
+
+    Room is the range capped at the maximum; the sonar straight behind (sin = 1e-16) counts
+    for neither side.
+    """
+    room = np.minimum(ranges_m, geometry.range_m)
+    left = float(np.sum(room[geometry.sin_a > 1e-9]))
+    right = float(np.sum(room[geometry.sin_a < -1e-9]))
+    return 1 if left >= right else -1

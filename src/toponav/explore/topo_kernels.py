@@ -59,27 +59,47 @@ def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, 
     left = max(c0 - k, 0)
     h = min(r0 + k + 1, rows) - top
     w = min(c0 + k + 1, cols) - left
-    # The window of sight blockers is built for the first frontier cell to look at: most
-    # samples of an explored neighbourhood have none.
-    blocked = np.zeros((0, 0), dtype=np.bool_)
-    added = 0
+    # First the frontier cells to look at (most samples of an explored neighbourhood have
+    # none), then sight blockers only where their lines of sight can run.
+    cand = np.empty(dr.shape[0], dtype=np.int64)
+    n = 0
+    r_lo, r_hi, c_lo, c_hi = r0, r0, c0, c0
     for i in range(dr.shape[0]):
         r = r0 + dr[i]
         c = c0 + dc[i]
-        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c]:
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1:
             continue
+        # The log-odds first: most cells are known, and the map was just updated (in cache).
         val = lo[r, c]
-        if val < free_thr or val > occ_thr:
+        if val < free_thr or val > occ_thr or ignored[r, c]:
             continue
-        next_to_free = False
-        for a in range(r - 1, r + 2):
-            for b in range(c - 1, c + 2):
-                if lo[a, b] < free_thr and not echo[a, b]:
-                    next_to_free = True
-        if not next_to_free:
+        if not _next_to_free(lo, echo, r, c, free_thr):
             continue
-        if blocked.shape[0] == 0:
-            blocked = _sight_blockers(lo, echo, top, left, h, w, free_thr)
+        cand[n] = i
+        n += 1
+        r_lo, r_hi = min(r_lo, r), max(r_hi, r)
+        c_lo, c_hi = min(c_lo, c), max(c_hi, c)
+    if n == 0:
+        return 0
+    # A segment touches cells at most one past the cells of its end points (two for
+    # rounding): the raster is exact there; cells no line can touch stay blocked, unread.
+    blocked = _sight_blockers(
+        lo,
+        echo,
+        top,
+        left,
+        h,
+        w,
+        max(r_lo - 2 - top, 0),
+        min(r_hi + 3 - top, h),
+        max(c_lo - 2 - left, 0),
+        min(c_hi + 3 - left, w),
+        free_thr,
+    )
+    added = 0
+    for m in range(n):
+        r = r0 + dr[cand[m]]
+        c = c0 + dc[cand[m]]
         du = c + 0.5 - u
         dv = r + 0.5 - v
         length = math.sqrt(du * du + dv * dv)
@@ -96,21 +116,35 @@ def expose_kernel(lo, echo, exposure, ignored, u, v, dr, dc, free_thr, occ_thr, 
 
 
 @njit(cache=True)
-def _sight_blockers(lo, echo, top, left, h, w, free_thr):  # noqa: PLR0917  # pragma: no cover
-    """Sight blockers on a window: anything not known free, and echo cells grown by one."""
-    blocked = np.empty((h, w), dtype=np.bool_)
+def _next_to_free(lo, echo, r, c, free_thr):  # pragma: no cover - compiled
+    """Whether cell ``(r, c)`` (not on the border) touches a known free cell that never echoed."""
+    for a in range(r - 1, r + 2):
+        for b in range(c - 1, c + 2):
+            if lo[a, b] < free_thr and not echo[a, b]:
+                return True
+    return False
+
+
+@njit(cache=True)
+def _sight_blockers(lo, echo, top, left, h, w, i0, i1, j0, j1, free_thr):  # noqa: PLR0917  # pragma: no cover
+    """Sight blockers on the window ``(top, left, h, w)``, exact on a part of it.
+
+    On rows ``i0:i1`` and columns ``j0:j1`` of the window: anything not known free, and echo
+    cells (within the window) grown by one. The rest of the window is left blocked.
+    """
+    blocked = np.ones((h, w), dtype=np.bool_)
     # Row by row: a branch-free first pass, then the (few) echo cells.
-    for i in range(h):
+    for i in range(i0, i1):
         lo_row = lo[top + i]
         row = blocked[i]
-        for j in range(w):
+        for j in range(j0, j1):
             row[j] = lo_row[left + j] >= free_thr
-    for i in range(h):
+    for i in range(max(i0 - 1, 0), min(i1 + 1, h)):
         echo_row = echo[top + i]
-        for j in range(w):
+        for j in range(max(j0 - 1, 0), min(j1 + 1, w)):
             if echo_row[left + j]:
-                for a in range(max(i - 1, 0), min(i + 2, h)):
-                    for b in range(max(j - 1, 0), min(j + 2, w)):
+                for a in range(max(i - 1, i0), min(i + 2, i1)):
+                    for b in range(max(j - 1, j0), min(j + 2, j1)):
                         blocked[a, b] = True
     return blocked
 
@@ -125,16 +159,12 @@ def frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  
     for i in range(dr.shape[0]):
         r = r0 + dr[i]
         c = c0 + dc[i]
-        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1 or ignored[r, c] or echo[r, c]:
+        if r < 1 or r >= rows - 1 or c < 1 or c >= cols - 1:
             continue
-        if lo[r, c] < free_thr or lo[r, c] > occ_thr:
+        val = lo[r, c]  # first: most cells are known
+        if val < free_thr or val > occ_thr or ignored[r, c] or echo[r, c]:
             continue
-        found = False
-        for a in range(r - 1, r + 2):
-            for b in range(c - 1, c + 2):
-                if lo[a, b] < free_thr and not echo[a, b]:
-                    found = True
-        if found:
+        if _next_to_free(lo, echo, r, c, free_thr):
             count += 1
     return count
 

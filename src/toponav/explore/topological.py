@@ -49,7 +49,7 @@ from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
 from toponav.explore.base import ExplorerStats, ExplorerStatus
 from toponav.explore.behaviours import sonar_geometry
-from toponav.explore.motion import normal_move, swept_travel_m
+from toponav.explore.motion import normal_move, normal_readings, roomier_side
 from toponav.explore.topo_following import FollowPlan, PlanFollowing
 from toponav.explore.topo_params import TopologicalParams
 from toponav.explore.topo_planning import FrontierPlanning
@@ -87,6 +87,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         # The robot's limits as plain floats (its properties are recomputed on every read).
         self._max_speed_mps = robot.max_speed_mps
         self._max_turn_radps = robot.max_turn_rate_radps
+        self._body_radius_m = robot.body_radius_m
         self._clear()
 
     def _clear(self) -> None:
@@ -127,7 +128,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         """The next command: follow the plan, normal move, or (on a stall) plan first."""
         if self._robot is None:
             raise InvalidParameterError("call reset(robot) before decide()")
-        if self._status.done:
+        if self._mode == "done":  # (status.done, without the property)
             return Command(0.0, 0.0)
         if self._frame is None:
             self._setup(grid)
@@ -167,6 +168,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                     return command
             if self._status.done:
                 return Command(0.0, 0.0)
+        readings = None
         if obs.collided and self._mode == "normal":
             # Pushing against something the sonars do not see: turn away in place first.
             # Back off along the path just driven (known free) for a moment, then turn.
@@ -175,30 +177,27 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 self._back_until_s + self.params.contact_turn_rad / self._max_turn_radps
             )
             self._spin_dir = 1.0 if self._turn >= 0 else -1.0
-        elif t >= self._spin_until_s and (
-            swept_travel_m(obs.ranges_m, self._geometry, self._robot.body_radius_m)
-            < _TOUCH_TRAVEL_M
-        ):
-            # An echo at touching distance in the body's swept corridor: turn away for a
-            # fixed time. Normal move's own turn stops as soon as the way looks clear, but a
-            # wall corner echoes on one step and not the next, so it drove into one (maze
-            # seed 20, 0.16 s after the start).
-            room = np.minimum(obs.ranges_m, self._geometry.range_m)
-            left = float(np.sum(room[self._geometry.sin_a > 1e-9]))
-            right = float(np.sum(room[self._geometry.sin_a < -1e-9]))
-            self._spin_dir = 1.0 if left >= right else -1.0
-            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
-        elif t >= self._spin_until_s and self._front_blocked(grid, pose):
-            # A known wall (grid or echo) right in front that the sonars miss (a post
-            # between two cones, a corner at a grazing angle): turn before touching it.
-            self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
-            self._spin_dir = 1.0 if self._turn >= 0 else -1.0
+        elif t >= self._spin_until_s:
+            # All the sonar readings of this step in one kernel call (normal_move too).
+            readings = normal_readings(obs.ranges_m, geom, self._body_radius_m, self.params.normal)
+            if readings[0] < _TOUCH_TRAVEL_M:
+                # An echo at touching distance in the body's swept corridor: turn away for a
+                # fixed time. Normal move's own turn stops as soon as the way looks clear,
+                # but a wall corner echoes on one step and not the next, so it drove into
+                # one (maze seed 20, 0.16 s after the start).
+                self._spin_dir = float(roomier_side(obs.ranges_m, geom))
+                self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
+            elif self._front_blocked(grid, pose):
+                # A known wall (grid or echo) right in front that the sonars miss (a post
+                # between two cones, a corner at a grazing angle): turn before touching it.
+                self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
+                self._spin_dir = 1.0 if self._turn >= 0 else -1.0
         if t < self._back_until_s:
             return Command(-0.5 * self._max_speed_mps, 0.0)
         if t < self._spin_until_s:
             return Command(0.0, self._spin_dir * self._max_turn_radps)
         command, self._turn = normal_move(
-            obs.ranges_m, self._robot, self._geometry, self.params.normal, self._turn
+            obs.ranges_m, self._robot, geom, self.params.normal, self._turn, readings=readings
         )
         return command
 
