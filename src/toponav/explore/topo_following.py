@@ -19,7 +19,7 @@ from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
 from toponav.explore.motion import follow_step
 from toponav.mapping import OccupancyGrid
-from toponav.types import Command, Observation, Pose
+from toponav.types import Command, Observation
 
 
 @dataclass
@@ -118,15 +118,15 @@ class PlanFollowing:
         count = self._frontier_near(grid, plan.path.goal_xy_m)
         return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
 
-    def _front_blocked(self, grid: OccupancyGrid, pose: Pose) -> bool:
+    def _front_blocked(self, grid: OccupancyGrid, u: float, v: float, theta_rad: float) -> bool:
         """Whether a known obstacle cell lies just ahead of the body (about 1 cm of travel).
 
         The cells near the heading line from half a body radius to a cell past the body
         edge, within 0.7 body radii of it: cells beside the body are never flagged (they
-        would be inside it), so driving along a wall is not disturbed.
+        would be inside it), so driving along a wall is not disturbed. ``(u, v)`` is the
+        robot's position in image coordinates (``self._uv``), ``theta_rad`` its heading.
         """
-        u, v = self._uv(pose.x_m, pose.y_m)
-        du, dv = math.cos(pose.theta_rad), -math.sin(pose.theta_rad)
+        du, dv = math.cos(theta_rad), -math.sin(theta_rad)
         a, b = self._front_span_cells
         lo = self._log_odds(grid)
         return tk.segment_blocked_kernel(

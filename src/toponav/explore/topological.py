@@ -187,7 +187,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 # one (maze seed 20, 0.16 s after the start).
                 self._spin_dir = float(roomier_side(obs.ranges_m, geom))
                 self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
-            elif self._front_blocked(grid, pose):
+            elif self._front_blocked(grid, u, v, pose.theta_rad):
                 # A known wall (grid or echo) right in front that the sonars miss (a post
                 # between two cones, a corner at a grazing angle): turn before touching it.
                 self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
