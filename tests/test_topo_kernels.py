@@ -48,6 +48,10 @@ def test_frontier_count_matches_the_full_frontier_mask():
         ref = gn.count_in_discs(frontier, frame, np.array([[x, y]]), 0.08)[0]
         got = tk.frontier_count_kernel(lo, none, none, u, v, dr, dc, FREE_THR, OCC_THR)
         assert got == ref
+        # Counting up to a stop tells "at least that many" the same way.
+        for stop in (1, 5, ref, ref + 1):
+            early = tk.frontier_count_kernel(lo, none, none, u, v, dr, dc, FREE_THR, OCC_THR, stop)
+            assert early == min(ref, stop)
 
 
 def test_echoes_are_marked_a_cell_behind_and_cleared_under_the_body():

@@ -209,7 +209,10 @@ def heading_command(
     """
     err = (desired_heading_rad - theta_rad + math.pi) % _TWO_PI - math.pi
     w_max = robot.max_turn_rate_radps
-    omega = clamp(params.turn_gain_per_s * err, -w_max, w_max)
+    omega = params.turn_gain_per_s * err
+    # clamp(omega, -w_max, w_max) written out: this runs every step of every explorer.
+    omega = omega if omega < w_max else w_max
+    omega = omega if omega > -w_max else -w_max
     v_top = robot.max_speed_mps
     if abs(err) >= params.turn_in_place_rad:
         v = 0.0

@@ -37,6 +37,8 @@ from toponav.explore.behaviours import (
 from toponav.robot import RobotSpec
 from toponav.types import Command, Pose
 
+_TWO_PI = 2.0 * math.pi
+
 __all__ = [
     "FollowParams",
     "NormalMoveParams",
@@ -190,7 +192,8 @@ def follow_step(
     else:
         return index, Command(0.0, 0.0), "arrived"
     heading = math.atan2(ty - y, tx - x)
-    if abs(wrap_angle(heading - theta)) <= params.turn_in_place_rad:
+    # wrap_angle(heading - theta), written out (every step of graph navigation).
+    if abs((heading - theta + math.pi) % _TWO_PI - math.pi) <= params.turn_in_place_rad:
         radius = robot.body_radius_m
         travel = _swept_travel_kernel(  # swept_travel_m, one Python call less per step
             ranges_m,

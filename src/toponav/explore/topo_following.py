@@ -115,8 +115,22 @@ class PlanFollowing:
         "Almost": fewer than ``min_goal_cells``, or none for a fallback goal that had fewer
         to begin with (its frontier piece may lie mostly outside the disc).
         """
-        count = self._frontier_near(grid, plan.path.goal_xy_m)
-        return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+        need = min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+        # _frontier_near, but counting only up to ``need`` (a goal still worth it has many).
+        u, v = self._uv(*plan.path.goal_xy_m)
+        count = tk.frontier_count_kernel(
+            self._log_odds(grid),
+            self._echo,
+            self._ignored,
+            u,
+            v,
+            self._goal_dr,
+            self._goal_dc,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            need,
+        )
+        return count < need
 
     def _front_blocked(self, grid: OccupancyGrid, u: float, v: float, theta_rad: float) -> bool:
         """Whether a known obstacle cell lies just ahead of the body (about 1 cm of travel).

@@ -150,8 +150,11 @@ def _sight_blockers(lo, echo, top, left, h, w, i0, i1, j0, j1, free_thr):  # noq
 
 
 @njit(cache=True)
-def frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  # noqa: PLR0917  # pragma: no cover
-    """Frontier cells (unknown, next to known free, not echo, not given up) in a disc."""
+def frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr, stop=-1):  # noqa: PLR0917  # pragma: no cover
+    """Frontier cells (unknown, next to known free, not echo, not given up) in a disc.
+
+    With ``stop >= 1`` the count ends there (enough to tell whether there are that many).
+    """
     rows, cols = lo.shape
     r0 = math.floor(v)
     c0 = math.floor(u)
@@ -166,6 +169,8 @@ def frontier_count_kernel(lo, echo, ignored, u, v, dr, dc, free_thr, occ_thr):  
             continue
         if _next_to_free(lo, echo, r, c, free_thr):
             count += 1
+            if count == stop:
+                break
     return count
 
 
