@@ -10,6 +10,7 @@ functions on scalars and the range array, cheap enough to run every 32 ms simula
 - :func:`heading_command`: turn towards a heading, then drive, within the wheel limits,
   slowing when the turn is hard or something is close in front;
 - :class:`ProgressMonitor` and :func:`observe_progress`: has exploration advanced lately?
+- :func:`clamp`: ``max(low, min(high, x))`` at a fraction of the builtins' cost per step.
 """
 
 from __future__ import annotations

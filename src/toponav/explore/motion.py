@@ -7,7 +7,8 @@ only state (which waypoint is next, which way the robot is turning away from an 
   directly ahead" (Szabo 3.4): turn in place while the heading error is large, then drive
   straight with a small proportional correction, node by node.
 - :func:`normal_move` is the paper's *normal move* behaviour: straight ahead "en plein air",
-  turning away when the sonars see an obstacle ahead.
+  turning away when the sonars see an obstacle ahead. :func:`normal_readings` takes all it
+  reads from the sonars (and the explorer's touching test) in one kernel call per step.
 - :func:`sonar_travel_m` turns an echo into the distance the body can still drive along its
   heading. An echo only comes back when the ray meets the surface within the incidence limit
   (22.5 degrees in Webots), so the echoing surface is close to perpendicular to the ray: the
