@@ -190,8 +190,32 @@ def segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: 
     dv = v1 - v0
     ll = du * du + dv * dv
     limit = radius + 0.7071
+    # Only cells near the segment can pass the test: per row, the columns within ``band`` of
+    # the part of the segment within ``band`` of the row's centre line (``band`` exceeds
+    # ``limit`` by a margin for rounding), not the whole bounding box of a long diagonal.
+    band = reach + 0.5
     for r in range(top, bottom + 1):
-        for c in range(left, right + 1):
+        pv_row = r + 0.5 - v0
+        if dv == 0.0:
+            if abs(pv_row) > band:
+                continue
+            ua, ub = u0, u1
+        else:
+            t_a = (pv_row - band) / dv
+            t_b = (pv_row + band) / dv
+            if t_a > t_b:
+                t_a, t_b = t_b, t_a
+            t_a = max(t_a, 0.0)
+            t_b = min(t_b, 1.0)
+            if t_a > t_b:
+                continue
+            ua = u0 + t_a * du
+            ub = u0 + t_b * du
+        if ua > ub:
+            ua, ub = ub, ua
+        c_first = max(math.floor(ua - band), left)
+        c_last = min(math.floor(ub + band), right)
+        for c in range(c_first, c_last + 1):
             if not (lo[r, c] > occ_thr or echo[r, c]):
                 continue
             pu = c + 0.5 - u0
