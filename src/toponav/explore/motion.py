@@ -7,7 +7,8 @@ only state (which waypoint is next, which way the robot is turning away from an 
   directly ahead" (Szabo 3.4): turn in place while the heading error is large, then drive
   straight with a small proportional correction, node by node.
 - :func:`normal_move` is the paper's *normal move* behaviour: straight ahead "en plein air",
-  turning away when the sonars see an obstacle ahead.
+  turning away when the sonars see an obstacle ahead. :func:`normal_readings` takes all it
+  reads from the sonars (and the explorer's touching test) in one kernel call per step.
 - :func:`sonar_travel_m` turns an echo into the distance the body can still drive along its
   heading. An echo only comes back when the ray meets the surface within the incidence limit
   (22.5 degrees in Webots), so the echoing surface is close to perpendicular to the ray: the
@@ -29,12 +30,15 @@ from numpy.typing import NDArray
 from toponav.explore.behaviours import (
     DriveParams,
     SonarGeometry,
-    avoidance_vector,
+    avoid_kernel,
+    clamp,
     heading_command,
     wrap_angle,
 )
 from toponav.robot import RobotSpec
 from toponav.types import Command, Pose
+
+_TWO_PI = 2.0 * math.pi
 
 __all__ = [
     "FollowParams",
@@ -43,6 +47,8 @@ __all__ = [
     "follow_step",
     "limit_command",
     "normal_move",
+    "normal_readings",
+    "roomier_side",
     "sonar_travel_m",
     "swept_travel_m",
     "wrap_angle",
@@ -56,12 +62,11 @@ def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command
     budget, so a clamped command still turns the way it was asked (the simulator would
     otherwise clip each wheel and change the curvature).
     """
-    v_max = robot.max_speed_mps
-    half_axle = robot.axle_length_m / 2.0
-    omega = max(-robot.max_turn_rate_radps, min(robot.max_turn_rate_radps, omega_radps))
-    budget = max(v_max - abs(omega) * half_axle, 0.0)
-    v = max(-budget, min(budget, v_mps))
-    return Command(v, omega)
+    w_max = robot.max_turn_rate_radps
+    omega = clamp(omega_radps, -w_max, w_max)
+    budget = robot.max_speed_mps - abs(omega) * (robot.axle_length_m / 2.0)
+    budget = 0.0 if budget < 0.0 else budget  # max(budget, 0.0), the same float
+    return Command(clamp(v_mps, -budget, budget), omega)
 
 
 @njit(cache=True)
@@ -94,9 +99,8 @@ def sonar_travel_m(
     Echoes of sonars more than ``max_angle_rad`` off the heading are ignored; without any
     echo the result is ``inf``. See the module docstring for the plane model.
     """
-    return float(
-        _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
-    )
+    # (The kernels' float64 results come back as Python floats.)
+    return _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
 
 
 def swept_travel_m(
@@ -113,15 +117,13 @@ def swept_travel_m(
     ``x - sqrt(r'^2 - y^2)`` of travel. Unlike :func:`sonar_travel_m` this ignores the jambs
     of a door the robot drives through, and a wall it drives along.
     """
-    return float(
-        _swept_travel_kernel(
-            ranges_m,
-            geometry.cos_a,
-            geometry.sin_a,
-            geometry.range_m,
-            body_radius_m,
-            body_radius_m + lateral_margin_m,
-        )
+    return _swept_travel_kernel(
+        ranges_m,
+        geometry.cos_a,
+        geometry.sin_a,
+        geometry.range_m,
+        body_radius_m,
+        body_radius_m + lateral_margin_m,
     )
 
 
@@ -151,6 +153,13 @@ class FollowParams:
     block_distance_m: float = 0.02
     block_lateral_margin_m: float = 0.004
 
+    @functools.cached_property
+    def drive(self) -> DriveParams:
+        """The :class:`DriveParams` of the heading control (built once, not every step)."""
+        return DriveParams(
+            turn_gain_per_s=self.heading_gain_per_s, turn_in_place_rad=self.turn_in_place_rad
+        )
+
 
 def follow_step(
     waypoints_xy_m: tuple[tuple[float, float], ...],
@@ -173,29 +182,31 @@ def follow_step(
     event : {"driving", "arrived", "blocked"}
         ``blocked`` when the sonars see an obstacle on the straight segment ahead.
     """
-    while index < len(waypoints_xy_m):
+    x, y, theta = pose.x_m, pose.y_m, pose.theta_rad
+    count = len(waypoints_xy_m)
+    while index < count:
         tx, ty = waypoints_xy_m[index]
-        dist = math.hypot(tx - pose.x_m, ty - pose.y_m)
+        dist = math.hypot(tx - x, ty - y)
         if dist > params.arrive_tolerance_m:
             break
         index += 1
     else:
         return index, Command(0.0, 0.0), "arrived"
-    heading = math.atan2(ty - pose.y_m, tx - pose.x_m)
-    if abs(wrap_angle(heading - pose.theta_rad)) <= params.turn_in_place_rad:
-        travel = swept_travel_m(
-            ranges_m, geometry, robot.body_radius_m, params.block_lateral_margin_m
+    heading = math.atan2(ty - y, tx - x)
+    # wrap_angle(heading - theta), written out (every step of graph navigation).
+    if abs((heading - theta + math.pi) % _TWO_PI - math.pi) <= params.turn_in_place_rad:
+        radius = robot.body_radius_m
+        travel = _swept_travel_kernel(  # swept_travel_m, one Python call less per step
+            ranges_m,
+            geometry.cos_a,
+            geometry.sin_a,
+            geometry.range_m,
+            radius,
+            radius + params.block_lateral_margin_m,
         )
         if travel < params.block_distance_m and travel < dist:
             return index, Command(0.0, 0.0), "blocked"
-    drive = _drive_params(params.heading_gain_per_s, params.turn_in_place_rad)
-    return index, heading_command(pose.theta_rad, heading, robot, drive), "driving"
-
-
-@functools.lru_cache(maxsize=8)
-def _drive_params(gain_per_s: float, turn_in_place_rad: float) -> DriveParams:
-    # Built once per tuning, not per 32 ms step (its validation costs more than the step).
-    return DriveParams(turn_gain_per_s=gain_per_s, turn_in_place_rad=turn_in_place_rad)
+    return index, heading_command(theta, heading, robot, params.drive), "driving"
 
 
 @dataclass(frozen=True)
@@ -229,12 +240,49 @@ class NormalMoveParams:
     sector_rad: float = math.radians(80.0)
 
 
+@njit(cache=True)
+def _normal_readings_kernel(ranges, cos_a, sin_a, range_m, radius, cos_limit, influence_m):  # noqa: PLR0917  # pragma: no cover
+    swept = _swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, radius)
+    travel = _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit)
+    # No front sector (a cosine above 1): normal move uses the push only.
+    ax, ay, _front = avoid_kernel(ranges, cos_a, sin_a, influence_m, 2.0)
+    return swept, travel, ax, ay
+
+
+def normal_readings(
+    ranges_m: NDArray[np.float64],
+    geometry: SonarGeometry,
+    body_radius_m: float,
+    params: NormalMoveParams,
+) -> tuple[float, float, float, float]:
+    """What a normal-move step reads from the sonars, in one kernel call.
+
+    Returns
+    -------
+    (swept_m, travel_m, push_x, push_y) : tuple of float
+        :func:`swept_travel_m` without lateral margin (the touching test), the drivable
+        distance :func:`sonar_travel_m` over ``params.sector_rad``, and the push of
+        :func:`toponav.explore.behaviours.avoidance_vector` at ``params.side_distance_m``.
+    """
+    return _normal_readings_kernel(
+        ranges_m,
+        geometry.cos_a,
+        geometry.sin_a,
+        geometry.range_m,
+        body_radius_m,
+        math.cos(params.sector_rad),
+        params.side_distance_m,
+    )
+
+
 def normal_move(
     ranges_m: NDArray[np.float64],
     robot: RobotSpec,
     geometry: SonarGeometry,
     params: NormalMoveParams,
     turn_sign: int,
+    *,
+    readings: tuple[float, float, float, float] | None = None,
 ) -> tuple[Command, int]:
     """The normal-move behaviour: straight ahead, turning away from what the sonars see.
 
@@ -249,6 +297,8 @@ def normal_move(
     turn_sign : int
         ``0`` when driving; ``+1`` / ``-1`` while turning on the spot counter-clockwise /
         clockwise (kept until the way ahead is clear again).
+    readings : tuple of float, optional
+        :func:`normal_readings` of these ranges, when the caller has read them already.
 
     Returns
     -------
@@ -256,22 +306,34 @@ def normal_move(
     turn_sign : int
         The new turning state.
     """
-    travel = sonar_travel_m(ranges_m, geometry, max_angle_rad=params.sector_rad)
+    if readings is None:
+        readings = normal_readings(ranges_m, geometry, robot.body_radius_m, params)
+    _swept, travel, ax, ay = readings
     if turn_sign != 0:
         if travel > params.clear_distance_m:
             turn_sign = 0
         else:
             return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
     if travel < params.avoid_distance_m:
-        # Turn towards the side whose sonars report more room (left = positive angles).
-        # (The sonar straight behind has sin = 1e-16: neither side.)
-        room = np.minimum(ranges_m, geometry.range_m)
-        left = float(np.sum(room[geometry.sin_a > 1e-9]))
-        right = float(np.sum(room[geometry.sin_a < -1e-9]))
-        turn_sign = 1 if left >= right else -1
+        turn_sign = roomier_side(ranges_m, geometry)
         return limit_command(0.0, turn_sign * robot.max_turn_rate_radps, robot), turn_sign
-    # The shared avoidance term: a push away from near echoes, added to the heading.
-    ax, ay, _front = avoidance_vector(ranges_m, geometry, influence_m=params.side_distance_m)
-    omega = params.side_gain_radps * math.atan2(ay, max(1.0 + ax, 0.05))
-    slow = min(1.0, max(0.3, travel / params.slow_distance_m))
+    # The shared avoidance term (ax, ay): a push away from near echoes, added to the heading.
+    # Conditional expressions for max(1 + ax, 0.05) and min(1, max(0.3, .)): same floats.
+    ahead = 1.0 + ax
+    omega = params.side_gain_radps * math.atan2(ay, 0.05 if ahead < 0.05 else ahead)
+    slow = travel / params.slow_distance_m
+    slow = slow if slow > 0.3 else 0.3
+    slow = slow if slow < 1.0 else 1.0
     return limit_command(robot.max_speed_mps * slow, omega, robot), 0
+
+
+def roomier_side(ranges_m: NDArray[np.float64], geometry: SonarGeometry) -> int:
+    """``+1`` when the sonars on the left (positive angles) report more room, else ``-1``.
+
+    Room is the range capped at the maximum; the sonar straight behind (sin = 1e-16) counts
+    for neither side.
+    """
+    room = np.minimum(ranges_m, geometry.range_m)
+    left = float(np.sum(room[geometry.sin_a > 1e-9]))
+    right = float(np.sum(room[geometry.sin_a < -1e-9]))
+    return 1 if left >= right else -1

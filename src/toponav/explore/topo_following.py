@@ -19,7 +19,7 @@ from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
 from toponav.explore.motion import follow_step
 from toponav.mapping import OccupancyGrid
-from toponav.types import Command, Observation, Pose
+from toponav.types import Command, Observation
 
 
 @dataclass
@@ -31,7 +31,6 @@ class FollowPlan:
     next_check_s: float = 0.0
     goal_cells: int = 0  # frontier cells near the goal when it was chosen
     bare: bool = False  # planned on the bare C-space (no margin, no echo cells)
-
 
 
 class PlanFollowing:
@@ -116,31 +115,43 @@ class PlanFollowing:
         "Almost": fewer than ``min_goal_cells``, or none for a fallback goal that had fewer
         to begin with (its frontier piece may lie mostly outside the disc).
         """
-        count = self._frontier_near(grid, plan.path.goal_xy_m)
-        return count < min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+        need = min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+        # _frontier_near, but counting only up to ``need`` (a goal still worth it has many).
+        u, v = self._uv(*plan.path.goal_xy_m)
+        count = tk.frontier_count_kernel(
+            self._log_odds(grid),
+            self._echo,
+            self._ignored,
+            u,
+            v,
+            self._goal_dr,
+            self._goal_dc,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            need,
+        )
+        return count < need
 
-    def _front_blocked(self, grid: OccupancyGrid, pose: Pose) -> bool:
+    def _front_blocked(self, grid: OccupancyGrid, u: float, v: float, theta_rad: float) -> bool:
         """Whether a known obstacle cell lies just ahead of the body (about 1 cm of travel).
 
         The cells near the heading line from half a body radius to a cell past the body
         edge, within 0.7 body radii of it: cells beside the body are never flagged (they
-        would be inside it), so driving along a wall is not disturbed.
+        would be inside it), so driving along a wall is not disturbed. ``(u, v)`` is the
+        robot's position in image coordinates (``self._uv``), ``theta_rad`` its heading.
         """
-        u, v = self._uv(pose.x_m, pose.y_m)
-        du, dv = math.cos(pose.theta_rad), -math.sin(pose.theta_rad)
-        radius = self._body_radius_cells
-        a, b = 0.5 * radius, radius + 1.0
-        return bool(
-            tk.segment_blocked_kernel(
-                grid.log_odds,
-                self._echo,
-                grid.model.occupied_threshold,
-                u + a * du,
-                v + a * dv,
-                u + b * du,
-                v + b * dv,
-                max(0.7 * radius - 0.7071, 0.0),
-            )
+        du, dv = math.cos(theta_rad), -math.sin(theta_rad)
+        a, b = self._front_span_cells
+        lo = self._log_odds(grid)
+        return tk.segment_blocked_kernel(
+            lo,
+            self._echo,
+            self._occupied_threshold,
+            u + a * du,
+            v + a * dv,
+            u + b * du,
+            v + b * dv,
+            self._front_halfwidth_cells,
         )
 
     def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: FollowPlan) -> bool:
@@ -157,10 +168,11 @@ class PlanFollowing:
         u1, v1 = self._uv(x1, y1)
         length = math.hypot(u1 - u0, v1 - v0)
         skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
+        lo = self._log_odds(grid)
         return not tk.segment_blocked_kernel(
-            grid.log_odds,
+            lo,
             self._echo,
-            grid.model.occupied_threshold,
+            self._occupied_threshold,
             u0 + (u1 - u0) * skip,
             v0 + (v1 - v0) * skip,
             u1,
