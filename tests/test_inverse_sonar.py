@@ -19,6 +19,7 @@ from toponav.inverse_sonar import (
     STATUS_OK,
     STATUS_POSE_OUTSIDE,
     InverseSonarModel,
+    grid_summary,
     pack_parameters,
     scan_kernel,
     scratch_size,
@@ -112,19 +113,42 @@ def test_kernel_reports_bad_input_and_changes_nothing():
     _, frame = square_room()
     model = InverseSonarModel()
     lo = np.zeros(frame.shape)
-    counts = np.zeros(2, np.int64)
     p = pack_parameters(frame, ROBOT, model)
-    angles = ROBOT.sonar.angles_rad()
-    mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
-    scratch = np.empty((3, scratch_size(frame, ROBOT, model)))
+    summary = grid_summary(lo, p)
+    fresh = summary.copy()
+    scratch = np.empty((2, scratch_size(frame, ROBOT, model)))
     bad = np.full(24, 0.1)
     bad[5] = np.nan
-    assert scan_kernel(lo, counts, p, mounts, scratch, bad, 0.2, 0.2, 0.0) == STATUS_BAD_RANGE
+    assert scan_kernel(lo, summary, p, scratch, bad, 0.2, 0.2, 0.0) == STATUS_BAD_RANGE
     good = np.full(24, 0.1)
-    status = scan_kernel(lo, counts, p, mounts, scratch, good, 0.5, 0.2, 0.0)
+    status = scan_kernel(lo, summary, p, scratch, good, 0.5, 0.2, 0.0)
     assert status == STATUS_POSE_OUTSIDE
     assert not lo.any()
-    assert not counts.any()
-    assert scan_kernel(lo, counts, p, mounts, scratch, good, 0.2, 0.2, 0.0) == STATUS_OK
-    assert counts[0] == np.count_nonzero(lo < model.free_threshold) > 0
-    assert counts[1] == np.count_nonzero(lo > model.occupied_threshold) > 0
+    assert np.array_equal(summary, fresh)
+    assert scan_kernel(lo, summary, p, scratch, good, 0.2, 0.2, 0.0) == STATUS_OK
+    assert summary[0] == np.count_nonzero(lo < model.free_threshold) > 0
+    assert summary[1] == np.count_nonzero(lo > model.occupied_threshold) > 0
+    assert np.array_equal(summary, grid_summary(lo, p))
+
+
+@pytest.mark.parametrize("shape", [(70, 70), (64, 130), (129, 63)])
+def test_the_kernel_keeps_its_summary_in_step_with_the_grid(shape):
+    """Counts and bit planes equal a fresh grid_summary after every scan, any map shape."""
+    frame = GridFrame(shape, RES)
+    height, width = shape[0] * RES, shape[1] * RES
+    rng = np.random.default_rng(5)
+    # a start with every class of cell: unknown, free, at both floors, occupied, at the max
+    model = InverseSonarModel()
+    levels = [0.0, -0.5, model.log_odds_floor_max_range, model.log_odds_min, 1.0, 4.0]
+    grid = OccupancyGrid.from_log_odds(frame, ROBOT, rng.choice(levels, size=shape))
+    for _ in range(150):
+        pose = Pose(
+            float(rng.uniform(0.0, width)),
+            float(rng.uniform(0.0, height)),
+            float(rng.uniform(-math.pi, math.pi)),
+        )
+        ranges = rng.uniform(0.0, ROBOT.sonar.range_m, 24)
+        ranges[rng.random(24) < 0.6] = ROBOT.sonar.range_m
+        grid.update(pose, ranges)
+        summary = grid_summary(np.array(grid.log_odds), grid._params)
+        assert np.array_equal(grid._summary, summary)

@@ -29,6 +29,12 @@ robot's body are set to ``log_odds_min``: the robot stands there.
 
 The kernel walks each cone in lines (rows or columns, whichever crosses the cone's axis),
 computing each line's interval of cells analytically; cells outside the map are skipped.
+Most cells a scan reaches are already as free as that reading can make them, so next to the
+grid the kernel keeps a summary (:func:`grid_summary`): the class counts and two bit planes,
+by rows and by columns, of the cells above ``log_odds_floor_max_range`` and above
+``log_odds_min``. A max-range cone then visits only its cells above the floor (skipping
+lines with none near the cone before measuring them), an echo only its band cells and the
+cells it can still clear; the result is the same as visiting every cell.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import NDArray
 
 from toponav.errors import require
@@ -48,6 +55,8 @@ from toponav.robot import RobotSpec
 STATUS_OK = 0
 STATUS_BAD_RANGE = 1
 STATUS_POSE_OUTSIDE = 2
+# pack_parameters: this many scalars, then (cos, sin) of each sonar's mount angle
+N_SCALAR_PARAMS = 17
 
 
 @dataclass(frozen=True)
@@ -160,23 +169,74 @@ def _clip_half_plane(pu_lo, pu_hi, nu, inv_nu, nv, pv, m):  # noqa: PLR0917
     return pu_lo, pu_hi
 
 
+@njit(cache=True, inline="always")
+def _word_mask(w, i0, i1):
+    """The bits of word ``w`` of a bit line (cells ``64 w`` to ``64 w + 63``) in ``[i0, i1]``."""
+    lo_bit = i0 - (w << 6)
+    hi_bit = i1 - (w << 6)
+    if lo_bit > 63 or hi_bit < 0:
+        return 0
+    mask = -1 << lo_bit if lo_bit > 0 else -1
+    if hi_bit < 63:
+        mask &= ~(-2 << hi_bit)
+    return mask
+
+
+@njit(cache=True, inline="always")
+def _flips(old, new, floor_maxr, lo_min):
+    """Whether a cell going from ``old`` to ``new`` changes a bit of the summary's planes."""
+    return (old > floor_maxr) != (new > floor_maxr) or (old > lo_min) != (new > lo_min)
+
+
+@njit(cache=True)
+def _flip(words, r, c, old, new, floor_maxr, lo_min, offs):  # noqa: PLR0917
+    """Set cell (r, c)'s bits in the summary's planes for its new value (rare: not inlined)."""
+    for plane, thr in ((0, floor_maxr), (1, lo_min)):
+        now = new > thr
+        if (old > thr) != now:
+            k_row = offs[4 * plane] + r * offs[1] + (c >> 6)
+            k_col = offs[4 * plane + 2] + c * offs[3] + (r >> 6)
+            if now:
+                words[k_row] |= 1 << (c & 63)
+                words[k_col] |= 1 << (r & 63)
+            else:
+                words[k_row] &= ~(1 << (c & 63))
+                words[k_col] &= ~(1 << (r & 63))
+
+
+@njit(cache=True, inline="always")
+def _plane_offsets(rows, cols):
+    """Where the bit planes of a ``rows`` x ``cols`` grid lie in its summary (see grid_summary).
+
+    Returns, for the above-floor plane then the above-minimum one: the offset of the plane
+    by rows, words per row, the offset of the plane by columns, words per column (the
+    second plane's words per column are implied).
+    """
+    words_row = (cols + 63) >> 6
+    words_col = (rows + 63) >> 6
+    act_row = 2
+    act_col = act_row + rows * words_row
+    ech_row = act_col + cols * words_col
+    ech_col = ech_row + rows * words_row
+    return act_row, words_row, act_col, words_col, ech_row, words_row, ech_col
+
+
 @njit(cache=True, error_model="numpy")
-def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
+def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
     """Integrate one sonar scan into ``lo`` in place (the inverse sonar model above).
 
     Parameters
     ----------
     lo : ndarray of float64, shape (rows, cols), C-contiguous
         Log-odds grid.
-    counts : ndarray of int64, shape (2,)
-        Free and occupied cell counts, kept in step with ``lo``.
+    summary : ndarray of int64, shape (summary_size(rows, cols),)
+        :func:`grid_summary` of ``lo``, kept in step with it: the free and occupied cell
+        counts, then the bit planes that let the kernel skip cells no reading can change.
     p : ndarray of float64
         :func:`pack_parameters` of the grid's frame, robot and model.
-    mounts : ndarray of float64, shape (n_sonars, 2)
-        ``(cos, sin)`` of each sonar's mount angle relative to the heading.
-    scratch : ndarray of float64, shape (3, scratch_size(...))
-        Room for one max-range cone's cleared cells (flat index, squared distance, old
-        log-odds), to undo the clearing beyond a cell already held occupied.
+    scratch : ndarray of float64, shape (2, scratch_size(...))
+        Room for the cells one max-range cone could clear (flat index, squared distance),
+        noted until the nearest cell already held occupied is known.
     ranges_m : ndarray of float64, shape (n_sonars,)
         Echo distances from the body edge; ``>= range_m`` means no echo.
     x_m, y_m, theta_rad : float
@@ -195,7 +255,8 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
     stop_known = p[14] != 0.0
     sigma_fraction = p[15]
     floor_maxr = p[16]
-    n = mounts.shape[0]
+    mounts = p[N_SCALAR_PARAMS:]  # (cos, sin) of each mount angle, interleaved
+    n = mounts.shape[0] // 2
     for k in range(n):
         d = ranges_m[k]
         if not (d >= 0.0) or math.isinf(d):  # also catches NaN
@@ -205,6 +266,7 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
     vc = rows - (y_m - oy) / res
     if not (0.0 <= uc < cols and 0.0 <= vc < rows):
         return STATUS_POSE_OUTSIDE
+    offs = _plane_offsets(rows, cols)
     body_c = body_r / res
     range_c = range_m / res
     band_c = max(band_m / res, math.sqrt(2.0))
@@ -217,15 +279,15 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
     inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
     m = 0.5
     flat = lo.reshape(rows * cols)
+    words = summary
     buf_idx = scratch[0]
     buf_d2 = scratch[1]
-    buf_old = scratch[2]
     cos_t = math.cos(theta_rad)
     sin_t = math.sin(theta_rad)
     for k in range(n):
         # sonar axis in image coordinates: world heading (cos, sin) -> (du, dv) = (cos, -sin)
-        du = cos_t * mounts[k, 0] - sin_t * mounts[k, 1]
-        dv = -(sin_t * mounts[k, 0] + cos_t * mounts[k, 1])
+        du = cos_t * mounts[2 * k] - sin_t * mounts[2 * k + 1]
+        dv = -(sin_t * mounts[2 * k] + cos_t * mounts[2 * k + 1])
         su = uc + body_c * du
         sv = vc + body_c * dv
         d = ranges_m[k]
@@ -255,14 +317,18 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
         # Walk the cone in lines across its axis's main direction (rows for a cone that
         # points sideways, columns for one that points up or down): fewer, longer lines.
         # "o" is the line (outer) coordinate, "i" the one along a line; flat = o * so_ + i * si_.
-        if abs(du) >= abs(dv):
+        by_rows = abs(du) >= abs(dv)
+        if by_rows:
             s_i, s_o, d_i, d_o, b_i, b_o = su, sv, du, dv, bu, bv
             a_i, a_o, c_i, c_o = n1u, n1v, n2u, n2v
             n_o, n_i, st_o, st_i = rows, cols, cols, 1
+            # the bit lines of the planes run along rows here
+            act_off, ech_off, n_words = offs[0], offs[4], offs[1]
         else:
             s_i, s_o, d_i, d_o, b_i, b_o = sv, su, dv, du, bv, bu
             a_i, a_o, c_i, c_o = n1v, n1u, n2v, n2u
             n_o, n_i, st_o, st_i = cols, rows, 1, cols
+            act_off, ech_off, n_words = offs[2], offs[6], offs[3]
         # Lines: the four corners of that trapezoid, cut at t = reach.
         s_near = m * (1.0 - sin_h) / cos_h
         s_far = (reach * sin_h + m) / cos_h
@@ -270,18 +336,41 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
         omax = max(s_o - m * d_o + s_near * abs(b_o), s_o + reach * d_o + s_far * abs(b_o))
         o0 = max(math.floor(max(omin, s_o - reach) - 0.5), 0)
         o1 = min(math.ceil(min(omax, s_o + reach) - 0.5), n_o - 1)
+        # The same corners along the lines, one cell wider for rounding: a max-range line
+        # with no cell above its floor there changes nothing and is skipped unmeasured.
+        imin = min(s_i - m * d_i - s_near * abs(b_i), s_i + reach * d_i - s_far * abs(b_i))
+        imax = max(s_i - m * d_i + s_near * abs(b_i), s_i + reach * d_i + s_far * abs(b_i))
+        q0 = max(math.floor(imin - 0.5) - 1, 0)
+        q1 = min(math.ceil(imax - 0.5) + 1, n_i - 1)
+        if not echo and q0 > q1:
+            continue  # the cone misses the map
+        qw0 = q0 >> 6
+        qw1 = q1 >> 6
+        qm0 = _word_mask(qw0, q0, q1)
+        qm1 = _word_mask(qw1, q0, q1)
         reach2 = reach * reach
         free2 = free_end * free_end
         inv_a = 1.0 / a_i if abs(a_i) > 1e-12 else 0.0
         inv_c = 1.0 / c_i if abs(c_i) > 1e-12 else 0.0
         inv_d = 1.0 / d_i if abs(d_i) > 1e-12 else 0.0
-        # A max-range reading under stop_known clears its cells at once, noting each changed
-        # one (flat index, squared distance, old value) and the distance of the nearest cell
-        # already held occupied; if there is one, the clearing at and beyond it is undone.
-        # (Most such cones meet no known wall, so this beats a first pass that only looks.)
-        undoable = stop_known and not echo and counts[1] + n_occ > 0
+        # A max-range reading under stop_known first notes the cells it could clear (flat
+        # index, squared distance) and the distance of the nearest cell already held
+        # occupied, then clears the noted cells nearer than that one.
+        undoable = stop_known and not echo and words[1] + n_occ > 0
         n_buf = 0
         for o in range(o0, o1 + 1):
+            line_act = act_off + o * n_words
+            if not echo:
+                # A max-range reading changes only cells above its floor (which include every
+                # cell held occupied): a line with none near the cone is skipped unmeasured.
+                if qw1 <= qw0 + 1:  # the usual case: one or two words
+                    hit = (words[line_act + qw0] & qm0) | (words[line_act + qw1] & qm1)
+                else:
+                    hit = 0
+                    for w in range(qw0, qw1 + 1):
+                        hit |= words[line_act + w] & _word_mask(w, q0, q1)
+                if hit == 0:
+                    continue
             po = o + 0.5 - s_o
             po2 = po * po
             rest2 = reach2 - po2
@@ -297,55 +386,98 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
                 continue
             i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
             i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
-            base = o * st_o
-            if undoable:
-                for i in range(i0, i1 + 1):
-                    pi = i + 0.5 - s_i
-                    dist2 = pi * pi + po2
-                    idx = base + i * st_i
-                    old = flat[idx]
-                    if old > occ_thr:
-                        free2 = min(free2, dist2)
-                    if old > floor:  # clear now, note the cell in case it must be undone
-                        new = max(old + l_clear, floor)
-                        flat[idx] = new
-                        n_free += int(new < free_thr) - int(old < free_thr)
-                        n_occ += int(new > occ_thr) - int(old > occ_thr)
-                        buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
-                        buf_d2[n_buf] = dist2
-                        buf_old[n_buf] = old
-                        n_buf += 1
+            if i0 > i1:
                 continue
+            base = o * st_o
+            if not echo:
+                for w in range(i0 >> 6, (i1 >> 6) + 1):
+                    word = words[line_act + w] & _word_mask(w, i0, i1)
+                    while word != 0:  # each cell above the floor, in order
+                        i = (w << 6) + trailing_zeros(word)
+                        word &= word - 1
+                        pi = i + 0.5 - s_i
+                        dist2 = pi * pi + po2
+                        idx = base + i * st_i
+                        old = flat[idx]
+                        if undoable:
+                            if old > occ_thr:
+                                free2 = min(free2, dist2)
+                            buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
+                            buf_d2[n_buf] = dist2
+                            n_buf += 1
+                        elif dist2 < free2:
+                            new = max(old + l_clear, floor)
+                            flat[idx] = new
+                            if _flips(old, new, floor_maxr, lo_min):
+                                r, c = (o, i) if by_rows else (i, o)
+                                _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
+                            n_free += int(new < free_thr) - int(old < free_thr)
+                            n_occ += int(new > occ_thr) - int(old > occ_thr)
+                continue
+            # Echo: the squared distance along a line falls, then rises, so the cells nearer
+            # than the echo form one run [f0, f1] in the middle and the band cells (the rest)
+            # lie at its two ends: walk in from the start, then from the end.
             side_o = po * b_o
-            for i in range(i0, i1 + 1):
+            f0 = i0
+            f1 = i1
+            from_end = False
+            while f0 <= f1:
+                i = f1 if from_end else f0
                 pi = i + 0.5 - s_i
                 dist2 = pi * pi + po2
+                if dist2 < free2:
+                    if from_end:
+                        break
+                    from_end = True
+                    continue
+                if from_end:
+                    f1 -= 1
+                else:
+                    f0 += 1
                 idx = base + i * st_i
                 old = flat[idx]
-                if dist2 < free2:
-                    # Bayes rule in log-odds, clamped; never lowers a cell below its floor
-                    new = old if old <= floor else max(old + l_clear, floor)
-                elif echo:
-                    # s / dist = sin(angle off the axis); Gaussian weight in that angle
-                    side = pi * b_i + side_o
-                    w = math.exp(-0.5 * side * side * inv_sig2 / dist2)
-                    new = min(old + l_occ * w, lo_max)
-                else:
+                if old >= lo_max and dist2 > 0.0:
+                    # stays at lo_max whatever the weight (in [0, 1] as dist2 > 0): no exp
                     continue
+                # s / dist = sin(angle off the axis); Gaussian weight in that angle
+                side = pi * b_i + side_o
+                wgt = math.exp(-0.5 * side * side * inv_sig2 / dist2)
+                new = min(old + l_occ * wgt, lo_max)
                 flat[idx] = new
+                if _flips(old, new, floor_maxr, lo_min):
+                    r, c = (o, i) if by_rows else (i, o)
+                    _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
                 n_free += int(new < free_thr) - int(old < free_thr)
                 n_occ += int(new > occ_thr) - int(old > occ_thr)
-        if free2 < free_end * free_end:
-            # A cell already held occupied lies in the cone: undo the clearing at and beyond
-            # it (the same squared distances as when cleared, so the stopping cell is kept).
-            for j in range(n_buf):
-                if buf_d2[j] >= free2:
-                    idx = int(buf_idx[j])
-                    new = flat[idx]
-                    old = buf_old[j]
-                    flat[idx] = old
-                    n_free -= int(new < free_thr) - int(old < free_thr)
-                    n_occ -= int(new > occ_thr) - int(old > occ_thr)
+            # Bayes rule in log-odds, clamped: only cells above log_odds_min can go lower
+            line_ech = ech_off + o * n_words
+            for w in range(f0 >> 6, (f1 >> 6) + 1):
+                word = words[line_ech + w] & _word_mask(w, f0, f1)
+                while word != 0:
+                    i = (w << 6) + trailing_zeros(word)
+                    word &= word - 1
+                    idx = base + i * st_i
+                    old = flat[idx]
+                    new = max(old + l_clear, floor)
+                    flat[idx] = new
+                    if _flips(old, new, floor_maxr, lo_min):
+                        r, c = (o, i) if by_rows else (i, o)
+                        _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
+                    n_free += int(new < free_thr) - int(old < free_thr)
+                    n_occ += int(new > occ_thr) - int(old > occ_thr)
+        # Clear the noted cells, all of them if no cell held occupied came nearer than the
+        # full range, else only those nearer than the nearest such cell (which is kept).
+        clear_all = not (free2 < free_end * free_end)
+        for j in range(n_buf):
+            if clear_all or buf_d2[j] < free2:
+                idx = int(buf_idx[j])
+                old = flat[idx]
+                new = max(old + l_clear, floor)
+                flat[idx] = new
+                if _flips(old, new, floor_maxr, lo_min):
+                    _flip(words, idx // cols, idx % cols, old, new, floor_maxr, lo_min, offs)
+                n_free += int(new < free_thr) - int(old < free_thr)
+                n_occ += int(new > occ_thr) - int(old > occ_thr)
     # The body stands here: every cell whose centre lies under it is free for certain.
     body2 = body_c * body_c
     r0 = max(math.floor(vc - body_c), 0)
@@ -356,20 +488,22 @@ def scan_kernel(lo, counts, p, mounts, scratch, ranges_m, x_m, y_m, theta_rad): 
         pv = r + 0.5 - vc
         for c in range(c0, c1 + 1):
             pu = c + 0.5 - uc
-            if pu * pu + pv * pv < body2:
+            if pu * pu + pv * pv < body2 and lo[r, c] != lo_min:  # (rewriting lo_min: no-op)
                 old = lo[r, c]
                 lo[r, c] = lo_min
+                if _flips(old, lo_min, floor_maxr, lo_min):
+                    _flip(words, r, c, old, lo_min, floor_maxr, lo_min, offs)
                 n_free += 1 - int(old < free_thr)
                 n_occ -= int(old > occ_thr)
-    # The class counts are kept in locals during the loops (a store to `counts` there could
+    # The class counts are kept in locals during the loops (a store to `summary` there could
     # alias `lo` for the compiler and forbid keeping values in registers).
-    counts[0] += n_free
-    counts[1] += n_occ
+    summary[0] += n_free
+    summary[1] += n_occ
     return STATUS_OK
 
 
 def scratch_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
-    """Length of the three ``scratch`` rows of :func:`scan_kernel`: the largest cone's square.
+    """Length of the two ``scratch`` rows of :func:`scan_kernel`: the largest cone's square.
 
     Parameters
     ----------
@@ -403,9 +537,13 @@ def pack_parameters(
 
     Returns
     -------
-    ndarray of float64, shape (17,)
+    ndarray of float64, shape (N_SCALAR_PARAMS + 2 * n_sonars,)
+        The scalars, then ``(cos, sin)`` of each sonar's mount angle relative to the heading
+        (the kernel turns them by the heading: no trig per sonar).
     """
-    return np.array(
+    angles = robot.sonar.angles_rad()
+    mounts = np.stack([np.cos(angles), np.sin(angles)], axis=1).reshape(-1)
+    scalars = np.array(
         [
             frame.resolution_m,
             frame.origin_xy_m[0],
@@ -427,3 +565,55 @@ def pack_parameters(
         ],
         dtype=np.float64,
     )
+    return np.concatenate([scalars, mounts])
+
+
+def summary_size(rows: int, cols: int) -> int:
+    """Length of the :func:`grid_summary` of a ``rows`` x ``cols`` grid.
+
+    Parameters
+    ----------
+    rows, cols : int
+
+    Returns
+    -------
+    int
+    """
+    return 2 + 2 * (rows * ((cols + 63) // 64) + cols * ((rows + 63) // 64))
+
+
+def _bit_lines(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Each row of ``mask`` as 64-bit words, column ``j`` in bit ``j % 64`` of word ``j // 64``."""
+    rows, cols = mask.shape
+    padded = np.zeros((rows, 64 * ((cols + 63) // 64)), dtype=bool)
+    padded[:, :cols] = mask
+    packed = np.packbits(padded, axis=1, bitorder="little")
+    return np.ascontiguousarray(packed).view("<i8").astype(np.int64).reshape(-1)
+
+
+def grid_summary(lo: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.int64]:
+    """What :func:`scan_kernel` keeps in step with a log-odds grid, computed afresh.
+
+    Parameters
+    ----------
+    lo : ndarray of float64, shape (rows, cols)
+        Log-odds grid.
+    p : ndarray of float64
+        :func:`pack_parameters` of the grid.
+
+    Returns
+    -------
+    ndarray of int64, shape (summary_size(rows, cols),)
+        The free and occupied cell counts, then two bit planes, each once by rows and once by
+        columns: cells above ``log_odds_floor_max_range`` (the only ones a max-range reading
+        can change; they include every occupied cell) and cells above ``log_odds_min`` (the
+        only ones an echo can clear further).
+    """
+    lo_min, free_thr, occ_thr, floor_maxr = p[10], p[12], p[13], p[16]
+    counts = np.array(
+        [np.count_nonzero(lo < free_thr), np.count_nonzero(lo > occ_thr)], dtype=np.int64
+    )
+    act = lo > floor_maxr
+    ech = lo > lo_min
+    planes = [_bit_lines(act), _bit_lines(act.T), _bit_lines(ech), _bit_lines(ech.T)]
+    return np.concatenate([counts, *planes])

@@ -22,6 +22,7 @@ from toponav.inverse_sonar import (
     STATUS_BAD_RANGE,
     STATUS_POSE_OUTSIDE,
     InverseSonarModel,
+    grid_summary,
     pack_parameters,
     scan_kernel,
     scratch_size,
@@ -75,12 +76,10 @@ class OccupancyGrid:
         self._robot = robot
         self._model = model
         self._lo = np.zeros(frame.shape, dtype=np.float64)
-        self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
         self._params = pack_parameters(frame, robot, model)
-        self._scratch = np.empty((3, scratch_size(frame, robot, model)))
-        angles = robot.sonar.angles_rad()
-        # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
-        self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
+        # free and occupied counts, then the bit planes the kernel keeps in step with _lo
+        self._summary = grid_summary(self._lo, self._params)
+        self._scratch = np.empty((2, scratch_size(frame, robot, model)))
         self._n_sonars = robot.sonar.count
         self._ranges_shape = (robot.sonar.count,)
         self.scans = 0
@@ -164,7 +163,7 @@ class OccupancyGrid:
         """An independent copy (same frame, robot, model, values and scan count)."""
         other = OccupancyGrid(self._frame, self._robot, self._model)
         other._lo[...] = self._lo
-        other._counts[...] = self._counts
+        other._summary[...] = self._summary
         other.scans = self.scans
         return other
 
@@ -196,9 +195,8 @@ class OccupancyGrid:
             )
         status = scan_kernel(
             self._lo,
-            self._counts,
+            self._summary,
             self._params,
-            self._mounts,
             self._scratch,
             ranges,
             float(pose.x_m),
@@ -260,15 +258,15 @@ class OccupancyGrid:
 
     def free_count(self) -> int:
         """Number of free cells (kept up to date by the update; O(1))."""
-        return int(self._counts[0])
+        return int(self._summary[0])
 
     def occupied_count(self) -> int:
         """Number of occupied cells (O(1))."""
-        return int(self._counts[1])
+        return int(self._summary[1])
 
     def known_count(self) -> int:
         """Number of cells classified free or occupied (O(1))."""
-        return int(self._counts[0] + self._counts[1])
+        return int(self._summary[0] + self._summary[1])
 
     def _cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
         self._frame.require_point(x_m, y_m, name="point")
@@ -299,8 +297,7 @@ class OccupancyGrid:
         return "unknown"
 
     def _recount(self) -> None:
-        self._counts[0] = np.count_nonzero(self.free_mask())
-        self._counts[1] = np.count_nonzero(self.occupied_mask())
+        self._summary[...] = grid_summary(self._lo, self._params)
 
     def __repr__(self) -> str:
         return (
