@@ -20,9 +20,9 @@ from toponav.inverse_sonar import (
     STATUS_POSE_OUTSIDE,
     InverseSonarModel,
     grid_summary,
-    pack_parameters,
+    kernel_buffer,
+    log_odds_of,
     scan_kernel,
-    scratch_size,
 )
 from toponav.mapping import OccupancyGrid
 from toponav.types import Pose
@@ -112,23 +112,23 @@ def test_max_range_clears_no_further_than_its_floor():
 def test_kernel_reports_bad_input_and_changes_nothing():
     _, frame = square_room()
     model = InverseSonarModel()
-    lo = np.zeros(frame.shape)
-    p = pack_parameters(frame, ROBOT, model)
-    summary = grid_summary(lo, p)
+    buffer = kernel_buffer(frame, ROBOT, model)
+    lo = log_odds_of(buffer)
+    summary = grid_summary(buffer)
     fresh = summary.copy()
-    scratch = np.empty((2, scratch_size(frame, ROBOT, model)))
     bad = np.full(24, 0.1)
     bad[5] = np.nan
-    assert scan_kernel(lo, summary, p, scratch, bad, 0.2, 0.2, 0.0) == STATUS_BAD_RANGE
+    assert scan_kernel(buffer, summary, bad, 0.2, 0.2, 0.0) == STATUS_BAD_RANGE
+    assert scan_kernel(buffer, summary, np.full(23, 0.1), 0.2, 0.2, 0.0) == STATUS_BAD_RANGE
     good = np.full(24, 0.1)
-    status = scan_kernel(lo, summary, p, scratch, good, 0.5, 0.2, 0.0)
+    status = scan_kernel(buffer, summary, good, 0.5, 0.2, 0.0)
     assert status == STATUS_POSE_OUTSIDE
     assert not lo.any()
     assert np.array_equal(summary, fresh)
-    assert scan_kernel(lo, summary, p, scratch, good, 0.2, 0.2, 0.0) == STATUS_OK
+    assert scan_kernel(buffer, summary, good, 0.2, 0.2, 0.0) == STATUS_OK
     assert summary[0] == np.count_nonzero(lo < model.free_threshold) > 0
     assert summary[1] == np.count_nonzero(lo > model.occupied_threshold) > 0
-    assert np.array_equal(summary, grid_summary(lo, p))
+    assert np.array_equal(summary, grid_summary(buffer))
 
 
 @pytest.mark.parametrize("shape", [(70, 70), (64, 130), (129, 63)])
@@ -150,5 +150,4 @@ def test_the_kernel_keeps_its_summary_in_step_with_the_grid(shape):
         ranges = rng.uniform(0.0, ROBOT.sonar.range_m, 24)
         ranges[rng.random(24) < 0.6] = ROBOT.sonar.range_m
         grid.update(pose, ranges)
-        summary = grid_summary(np.array(grid.log_odds), grid._params)
-        assert np.array_equal(grid._summary, summary)
+        assert np.array_equal(grid._summary, grid_summary(grid._buffer))

@@ -55,8 +55,10 @@ from toponav.robot import RobotSpec
 STATUS_OK = 0
 STATUS_BAD_RANGE = 1
 STATUS_POSE_OUTSIDE = 2
-# pack_parameters: this many scalars, then (cos, sin) of each sonar's mount angle
-N_SCALAR_PARAMS = 17
+# kernel_buffer: this many scalars, then (cos, sin) of each sonar's mount angle, then the
+# notes' room (two rows of P_NOTES), then the log-odds grid (rows x cols, row-major)
+N_SCALAR_PARAMS = 21
+P_ROWS, P_COLS, P_SONARS, P_NOTES = 17, 18, 19, 20
 
 
 @dataclass(frozen=True)
@@ -221,22 +223,22 @@ def _plane_offsets(rows, cols):
     return act_row, words_row, act_col, words_col, ech_row, words_row, ech_col
 
 
-@njit(cache=True, error_model="numpy")
-def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
-    """Integrate one sonar scan into ``lo`` in place (the inverse sonar model above).
+@njit(
+    "int64(float64[::1], int64[::1], float64[:], float64, float64, float64)",
+    cache=True,
+    error_model="numpy",
+)
+def scan_kernel(buffer, summary, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR0917
+    """Integrate one sonar scan into the log-odds grid in place (the inverse sonar model above).
 
     Parameters
     ----------
-    lo : ndarray of float64, shape (rows, cols), C-contiguous
-        Log-odds grid.
+    buffer : ndarray of float64, C-contiguous
+        :func:`kernel_buffer` of the grid: parameters, room for notes and the log-odds grid
+        (:func:`log_odds_of` views it), in one array so that a call passes few arguments.
     summary : ndarray of int64, shape (summary_size(rows, cols),)
-        :func:`grid_summary` of ``lo``, kept in step with it: the free and occupied cell
+        :func:`grid_summary` of the grid, kept in step with it: the free and occupied cell
         counts, then the bit planes that let the kernel skip cells no reading can change.
-    p : ndarray of float64
-        :func:`pack_parameters` of the grid's frame, robot and model.
-    scratch : ndarray of float64, shape (2, scratch_size(...))
-        Room for the cells one max-range cone could clear (flat index, squared distance),
-        noted until the nearest cell already held occupied is known.
     ranges_m : ndarray of float64, shape (n_sonars,)
         Echo distances from the body edge; ``>= range_m`` means no echo.
     x_m, y_m, theta_rad : float
@@ -245,18 +247,28 @@ def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa
     Returns
     -------
     int
-        ``STATUS_OK``; ``STATUS_BAD_RANGE`` (a negative or non-finite range) or
-        ``STATUS_POSE_OUTSIDE`` (robot centre off the map), in which case nothing changed.
+        ``STATUS_OK``; ``STATUS_BAD_RANGE`` (a negative or non-finite range, or not one per
+        sonar) or ``STATUS_POSE_OUTSIDE`` (robot centre off the map), in which case nothing
+        changed.
     """
-    rows, cols = lo.shape
+    p = buffer
+    rows, cols = int(p[P_ROWS]), int(p[P_COLS])
     res, ox, oy, body_r, range_m, half_ap = p[0], p[1], p[2], p[3], p[4], p[5]
     l_free, l_occ, l_maxr, band_m = p[6], p[7], p[8], p[9]
     lo_min, lo_max, free_thr, occ_thr = p[10], p[11], p[12], p[13]
     stop_known = p[14] != 0.0
     sigma_fraction = p[15]
     floor_maxr = p[16]
-    mounts = p[N_SCALAR_PARAMS:]  # (cos, sin) of each mount angle, interleaved
-    n = mounts.shape[0] // 2
+    n = int(p[P_SONARS])
+    n_notes = int(p[P_NOTES])
+    mounts = p[N_SCALAR_PARAMS : N_SCALAR_PARAMS + 2 * n]  # (cos, sin) of each, interleaved
+    # Room for the cells one max-range cone could clear (flat index, squared distance),
+    # noted until the nearest cell already held occupied is known.
+    buf_idx = p[N_SCALAR_PARAMS + 2 * n : N_SCALAR_PARAMS + 2 * n + n_notes]
+    buf_d2 = p[N_SCALAR_PARAMS + 2 * n + n_notes : N_SCALAR_PARAMS + 2 * n + 2 * n_notes]
+    flat = p[N_SCALAR_PARAMS + 2 * n + 2 * n_notes :]
+    if ranges_m.shape[0] != n:
+        return STATUS_BAD_RANGE
     for k in range(n):
         d = ranges_m[k]
         if not (d >= 0.0) or math.isinf(d):  # also catches NaN
@@ -278,10 +290,7 @@ def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa
     sin_h = math.sin(half_ap)
     inv_sig2 = 1.0 / math.sin(min(sigma_fraction * half_ap, 0.5 * math.pi)) ** 2
     m = 0.5
-    flat = lo.reshape(rows * cols)
     words = summary
-    buf_idx = scratch[0]
-    buf_d2 = scratch[1]
     cos_t = math.cos(theta_rad)
     sin_t = math.sin(theta_rad)
     for k in range(n):
@@ -488,9 +497,10 @@ def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa
         pv = r + 0.5 - vc
         for c in range(c0, c1 + 1):
             pu = c + 0.5 - uc
-            if pu * pu + pv * pv < body2 and lo[r, c] != lo_min:  # (rewriting lo_min: no-op)
-                old = lo[r, c]
-                lo[r, c] = lo_min
+            idx = r * cols + c
+            if pu * pu + pv * pv < body2 and flat[idx] != lo_min:  # (rewriting lo_min: no-op)
+                old = flat[idx]
+                flat[idx] = lo_min
                 if _flips(old, lo_min, floor_maxr, lo_min):
                     _flip(words, r, c, old, lo_min, floor_maxr, lo_min, offs)
                 n_free += 1 - int(old < free_thr)
@@ -502,47 +512,39 @@ def scan_kernel(lo, summary, p, scratch, ranges_m, x_m, y_m, theta_rad):  # noqa
     return STATUS_OK
 
 
-def scratch_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
-    """Length of the two ``scratch`` rows of :func:`scan_kernel`: the largest cone's square.
-
-    Parameters
-    ----------
-    frame : GridFrame
-    robot : RobotSpec
-    model : InverseSonarModel
-
-    Returns
-    -------
-    int
-    """
+def _notes_size(frame: GridFrame, robot: RobotSpec, model: InverseSonarModel) -> int:
+    """Room for one max-range cone's notes: the cells of the largest cone's square."""
     res = frame.resolution_m
     reach_cells = robot.sonar.range_m / res + max(model.band_m / res, math.sqrt(2.0)) + 0.5
     side = 2 * (math.ceil(reach_cells) + 2) + 1
     return side * side
 
 
-def pack_parameters(
+def kernel_buffer(
     frame: GridFrame, robot: RobotSpec, model: InverseSonarModel
 ) -> NDArray[np.float64]:
-    """The numbers :func:`scan_kernel` reads from ``p``, in its order.
+    """The one float64 array :func:`scan_kernel` works in, with an all-zero (unknown) grid.
 
     Parameters
     ----------
     frame : GridFrame
-        Resolution and origin of the grid.
+        Resolution, origin and shape of the grid.
     robot : RobotSpec
-        Body radius and sonar range / aperture.
+        Body radius and sonar range / aperture / mount angles.
     model : InverseSonarModel
         Log-odds weights, limits and thresholds.
 
     Returns
     -------
-    ndarray of float64, shape (N_SCALAR_PARAMS + 2 * n_sonars,)
-        The scalars, then ``(cos, sin)`` of each sonar's mount angle relative to the heading
-        (the kernel turns them by the heading: no trig per sonar).
+    ndarray of float64
+        ``N_SCALAR_PARAMS`` scalars (the model's numbers, then rows, columns, sonars and the
+        notes' length at ``P_ROWS`` ... ``P_NOTES``), ``(cos, sin)`` of each sonar's mount
+        angle relative to the heading (the kernel turns them by the heading: no trig per
+        sonar), two rows of room for the kernel's notes, then the log-odds grid row by row.
     """
     angles = robot.sonar.angles_rad()
     mounts = np.stack([np.cos(angles), np.sin(angles)], axis=1).reshape(-1)
+    n_notes = _notes_size(frame, robot, model)
     scalars = np.array(
         [
             frame.resolution_m,
@@ -562,10 +564,31 @@ def pack_parameters(
             1.0 if model.max_range_stops_at_occupied else 0.0,
             model.occupied_sigma_fraction,
             model.log_odds_floor_max_range,
+            frame.rows,
+            frame.cols,
+            robot.sonar.count,
+            n_notes,
         ],
         dtype=np.float64,
     )
-    return np.concatenate([scalars, mounts])
+    notes = np.zeros(2 * n_notes)
+    grid = np.zeros(frame.rows * frame.cols)
+    return np.concatenate([scalars, mounts, notes, grid])
+
+
+def log_odds_of(buffer: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The log-odds grid inside a :func:`kernel_buffer`: a writable (rows, cols) view.
+
+    Parameters
+    ----------
+    buffer : ndarray of float64
+
+    Returns
+    -------
+    ndarray of float64, shape (rows, cols)
+    """
+    rows, cols = int(buffer[P_ROWS]), int(buffer[P_COLS])
+    return buffer[buffer.size - rows * cols :].reshape(rows, cols)
 
 
 def summary_size(rows: int, cols: int) -> int:
@@ -591,15 +614,13 @@ def _bit_lines(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
     return np.ascontiguousarray(packed).view("<i8").astype(np.int64).reshape(-1)
 
 
-def grid_summary(lo: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.int64]:
+def grid_summary(buffer: NDArray[np.float64]) -> NDArray[np.int64]:
     """What :func:`scan_kernel` keeps in step with a log-odds grid, computed afresh.
 
     Parameters
     ----------
-    lo : ndarray of float64, shape (rows, cols)
-        Log-odds grid.
-    p : ndarray of float64
-        :func:`pack_parameters` of the grid.
+    buffer : ndarray of float64
+        :func:`kernel_buffer` holding the grid.
 
     Returns
     -------
@@ -609,7 +630,8 @@ def grid_summary(lo: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.
         can change; they include every occupied cell) and cells above ``log_odds_min`` (the
         only ones an echo can clear further).
     """
-    lo_min, free_thr, occ_thr, floor_maxr = p[10], p[12], p[13], p[16]
+    lo = log_odds_of(buffer)
+    lo_min, free_thr, occ_thr, floor_maxr = buffer[10], buffer[12], buffer[13], buffer[16]
     counts = np.array(
         [np.count_nonzero(lo < free_thr), np.count_nonzero(lo > occ_thr)], dtype=np.int64
     )

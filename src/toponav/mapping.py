@@ -23,14 +23,16 @@ from toponav.inverse_sonar import (
     STATUS_POSE_OUTSIDE,
     InverseSonarModel,
     grid_summary,
-    pack_parameters,
+    kernel_buffer,
+    log_odds_of,
     scan_kernel,
-    scratch_size,
 )
 from toponav.robot import RobotSpec, load_robot
 from toponav.types import Pose
 
 __all__ = ["InverseSonarModel", "OccupancyGrid"]
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 class OccupancyGrid:
@@ -75,11 +77,11 @@ class OccupancyGrid:
         self._frame = frame
         self._robot = robot
         self._model = model
-        self._lo = np.zeros(frame.shape, dtype=np.float64)
-        self._params = pack_parameters(frame, robot, model)
+        # the kernel's parameters, notes and the grid in one array; _lo views the grid
+        self._buffer = kernel_buffer(frame, robot, model)
+        self._lo = log_odds_of(self._buffer)
         # free and occupied counts, then the bit planes the kernel keeps in step with _lo
-        self._summary = grid_summary(self._lo, self._params)
-        self._scratch = np.empty((2, scratch_size(frame, robot, model)))
+        self._summary = grid_summary(self._buffer)
         self._n_sonars = robot.sonar.count
         self._ranges_shape = (robot.sonar.count,)
         self.scans = 0
@@ -187,22 +189,23 @@ class OccupancyGrid:
         """
         ranges = ranges_m
         # the common case (the simulator's float64 vector) costs two attribute checks
-        if type(ranges) is not np.ndarray or ranges.dtype != np.float64:
+        if type(ranges) is not np.ndarray or ranges.dtype is not _FLOAT64:
             ranges = np.asarray(ranges, dtype=np.float64)
         if ranges.shape != self._ranges_shape:
             raise InvalidParameterError(
                 f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
             )
-        status = scan_kernel(
-            self._lo,
-            self._summary,
-            self._params,
-            self._scratch,
-            ranges,
-            float(pose.x_m),
-            float(pose.y_m),
-            float(pose.theta_rad),
-        )
+        x_m, y_m, theta_rad = pose.x_m, pose.y_m, pose.theta_rad
+        try:  # the kernel takes floats, ints and numpy scalars as float64 itself
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        except TypeError:  # anything else float() accepts (a 0-d array, ...)
+            x_m, y_m, theta_rad = float(x_m), float(y_m), float(theta_rad)
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        if status:
+            self._raise_for(status, pose, ranges)
+        self.scans += 1
+
+    def _raise_for(self, status: int, pose: Pose, ranges: NDArray[np.float64]) -> None:
         if status == STATUS_BAD_RANGE:
             raise InvalidParameterError(
                 f"ranges_m must be finite and >= 0, got {np.array2string(ranges, precision=4)}"
@@ -210,7 +213,6 @@ class OccupancyGrid:
         if status == STATUS_POSE_OUTSIDE:
             self._frame.require_point(pose.x_m, pose.y_m, name="pose")
             raise OutOfMapError(f"pose ({pose.x_m}, {pose.y_m}) is outside the map")
-        self.scans += 1
 
     # -- reading --------------------------------------------------------------------------
     @property
@@ -297,7 +299,7 @@ class OccupancyGrid:
         return "unknown"
 
     def _recount(self) -> None:
-        self._summary[...] = grid_summary(self._lo, self._params)
+        self._summary[...] = grid_summary(self._buffer)
 
     def __repr__(self) -> str:
         return (
