@@ -172,6 +172,31 @@ def _clip_half_plane(pu_lo, pu_hi, nu, inv_nu, nv, pv, m):  # noqa: PLR0917
 
 
 @njit(cache=True, inline="always")
+def _line_cells(o, s_o, s_i, reach2, m, n_i, cuts):  # noqa: PLR0917
+    """Cells ``i0..i1`` of line ``o`` in the cone (``i1 < i0`` if none), ``po`` and ``po**2``.
+
+    The line meets the cone in one interval of pi (cell-centre offset from the apex along
+    the line): the disc, then each half-plane n_i * pi + n_o * po >= -m, whose
+    ``(n_i, 1 / n_i, n_o)`` are in ``cuts``.
+    """
+    a_i, inv_a, a_o, c_i, inv_c, c_o, d_i, inv_d, d_o = cuts
+    po = o + 0.5 - s_o
+    po2 = po * po
+    rest2 = reach2 - po2
+    if rest2 <= 0.0:
+        return 0, -1, po, po2
+    half = math.sqrt(rest2)
+    lo_i, hi_i = _clip_half_plane(-half, half, a_i, inv_a, a_o, po, m)
+    lo_i, hi_i = _clip_half_plane(lo_i, hi_i, c_i, inv_c, c_o, po, m)
+    lo_i, hi_i = _clip_half_plane(lo_i, hi_i, d_i, inv_d, d_o, po, m)
+    if lo_i > hi_i:
+        return 0, -1, po, po2
+    i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
+    i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
+    return i0, i1, po, po2
+
+
+@njit(cache=True, inline="always")
 def _word_mask(w, i0, i1):
     """The bits of word ``w`` of a bit line (cells ``64 w`` to ``64 w + 63``) in ``[i0, i1]``."""
     lo_bit = i0 - (w << 6)
@@ -367,113 +392,104 @@ def scan_kernel(buffer, summary, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR091
         # occupied, then clears the noted cells nearer than that one.
         undoable = stop_known and not echo and words[1] + n_occ > 0
         n_buf = 0
-        for o in range(o0, o1 + 1):
-            line_act = act_off + o * n_words
-            if not echo:
-                # A max-range reading changes only cells above its floor (which include every
-                # cell held occupied): a line with none near the cone is skipped unmeasured.
-                if qw1 <= qw0 + 1:  # the usual case: one or two words
-                    hit = (words[line_act + qw0] & qm0) | (words[line_act + qw1] & qm1)
-                else:
-                    hit = 0
-                    for w in range(qw0, qw1 + 1):
-                        hit |= words[line_act + w] & _word_mask(w, q0, q1)
-                if hit == 0:
+        cuts = (a_i, inv_a, a_o, c_i, inv_c, c_o, d_i, inv_d, d_o)
+        if echo:
+            for o in range(o0, o1 + 1):
+                i0, i1, po, po2 = _line_cells(o, s_o, s_i, reach2, m, n_i, cuts)
+                if i0 > i1:
                     continue
-            po = o + 0.5 - s_o
-            po2 = po * po
-            rest2 = reach2 - po2
-            if rest2 <= 0.0:
-                continue
-            # The line meets the cone in one interval of pi (cell-centre offset from the
-            # apex along the line): the disc, then each half-plane n_i * pi + n_o * po >= -m.
-            half = math.sqrt(rest2)
-            lo_i, hi_i = _clip_half_plane(-half, half, a_i, inv_a, a_o, po, m)
-            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, c_i, inv_c, c_o, po, m)
-            lo_i, hi_i = _clip_half_plane(lo_i, hi_i, d_i, inv_d, d_o, po, m)
-            if lo_i > hi_i:
-                continue
-            i0 = max(math.ceil(lo_i + s_i - 0.5), 0)
-            i1 = min(math.floor(hi_i + s_i - 0.5), n_i - 1)
-            if i0 > i1:
-                continue
-            base = o * st_o
-            if not echo:
-                for w in range(i0 >> 6, (i1 >> 6) + 1):
-                    word = words[line_act + w] & _word_mask(w, i0, i1)
-                    while word != 0:  # each cell above the floor, in order
-                        i = (w << 6) + trailing_zeros(word)
-                        word &= word - 1
-                        pi = i + 0.5 - s_i
-                        dist2 = pi * pi + po2
-                        idx = base + i * st_i
-                        old = flat[idx]
-                        if undoable:
-                            if old > occ_thr:
-                                free2 = min(free2, dist2)
-                            buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
-                            buf_d2[n_buf] = dist2
-                            n_buf += 1
-                        elif dist2 < free2:
-                            new = max(old + l_clear, floor)
-                            flat[idx] = new
-                            if _flips(old, new, floor_maxr, lo_min):
-                                r, c = (o, i) if by_rows else (i, o)
-                                _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
-                            n_free += int(new < free_thr) - int(old < free_thr)
-                            n_occ += int(new > occ_thr) - int(old > occ_thr)
-                continue
-            # Echo: the squared distance along a line falls, then rises, so the cells nearer
-            # than the echo form one run [f0, f1] in the middle and the band cells (the rest)
-            # lie at its two ends: walk in from the start, then from the end.
-            side_o = po * b_o
-            f0 = i0
-            f1 = i1
-            from_end = False
-            while f0 <= f1:
-                i = f1 if from_end else f0
-                pi = i + 0.5 - s_i
-                dist2 = pi * pi + po2
-                if dist2 < free2:
+                base = o * st_o
+                # The squared distance along a line falls, then rises, so the cells nearer
+                # than the echo form one run [f0, f1] in the middle and the band cells (the
+                # rest) lie at its two ends: walk in from the start, then from the end.
+                side_o = po * b_o
+                f0 = i0
+                f1 = i1
+                from_end = False
+                while f0 <= f1:
+                    i = f1 if from_end else f0
+                    pi = i + 0.5 - s_i
+                    dist2 = pi * pi + po2
+                    if dist2 < free2:
+                        if from_end:
+                            break
+                        from_end = True
+                        continue
                     if from_end:
-                        break
-                    from_end = True
-                    continue
-                if from_end:
-                    f1 -= 1
-                else:
-                    f0 += 1
-                idx = base + i * st_i
-                old = flat[idx]
-                if old >= lo_max and dist2 > 0.0:
-                    # stays at lo_max whatever the weight (in [0, 1] as dist2 > 0): no exp
-                    continue
-                # s / dist = sin(angle off the axis); Gaussian weight in that angle
-                side = pi * b_i + side_o
-                wgt = math.exp(-0.5 * side * side * inv_sig2 / dist2)
-                new = min(old + l_occ * wgt, lo_max)
-                flat[idx] = new
-                if _flips(old, new, floor_maxr, lo_min):
-                    r, c = (o, i) if by_rows else (i, o)
-                    _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
-                n_free += int(new < free_thr) - int(old < free_thr)
-                n_occ += int(new > occ_thr) - int(old > occ_thr)
-            # Bayes rule in log-odds, clamped: only cells above log_odds_min can go lower
-            line_ech = ech_off + o * n_words
-            for w in range(f0 >> 6, (f1 >> 6) + 1):
-                word = words[line_ech + w] & _word_mask(w, f0, f1)
-                while word != 0:
-                    i = (w << 6) + trailing_zeros(word)
-                    word &= word - 1
+                        f1 -= 1
+                    else:
+                        f0 += 1
                     idx = base + i * st_i
                     old = flat[idx]
-                    new = max(old + l_clear, floor)
+                    if old >= lo_max and dist2 > 0.0:
+                        # stays at lo_max whatever the weight (in [0, 1] as dist2 > 0): no exp
+                        continue
+                    # s / dist = sin(angle off the axis); Gaussian weight in that angle
+                    side = pi * b_i + side_o
+                    wgt = math.exp(-0.5 * side * side * inv_sig2 / dist2)
+                    new = min(old + l_occ * wgt, lo_max)
                     flat[idx] = new
                     if _flips(old, new, floor_maxr, lo_min):
                         r, c = (o, i) if by_rows else (i, o)
                         _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
                     n_free += int(new < free_thr) - int(old < free_thr)
                     n_occ += int(new > occ_thr) - int(old > occ_thr)
+                # Bayes rule in log-odds, clamped: only cells above log_odds_min can go lower
+                line_ech = ech_off + o * n_words
+                for w in range(f0 >> 6, (f1 >> 6) + 1):
+                    word = words[line_ech + w] & _word_mask(w, f0, f1)
+                    while word != 0:
+                        i = (w << 6) + trailing_zeros(word)
+                        word &= word - 1
+                        idx = base + i * st_i
+                        old = flat[idx]
+                        new = max(old + l_clear, floor)
+                        flat[idx] = new
+                        if _flips(old, new, floor_maxr, lo_min):
+                            r, c = (o, i) if by_rows else (i, o)
+                            _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
+                        n_free += int(new < free_thr) - int(old < free_thr)
+                        n_occ += int(new > occ_thr) - int(old > occ_thr)
+            continue
+        for o in range(o0, o1 + 1):
+            # A max-range reading changes only cells above its floor (which include every
+            # cell held occupied): a line with none near the cone is skipped unmeasured.
+            line_act = act_off + o * n_words
+            if qw1 <= qw0 + 1:  # the usual case: one or two words
+                hit = (words[line_act + qw0] & qm0) | (words[line_act + qw1] & qm1)
+            else:
+                hit = 0
+                for w in range(qw0, qw1 + 1):
+                    hit |= words[line_act + w] & _word_mask(w, q0, q1)
+            if hit == 0:
+                continue
+            i0, i1, po, po2 = _line_cells(o, s_o, s_i, reach2, m, n_i, cuts)
+            if i0 > i1:
+                continue
+            base = o * st_o
+            for w in range(i0 >> 6, (i1 >> 6) + 1):
+                word = words[line_act + w] & _word_mask(w, i0, i1)
+                while word != 0:  # each cell above the floor, in order
+                    i = (w << 6) + trailing_zeros(word)
+                    word &= word - 1
+                    pi = i + 0.5 - s_i
+                    dist2 = pi * pi + po2
+                    idx = base + i * st_i
+                    old = flat[idx]
+                    if undoable:
+                        if old > occ_thr:
+                            free2 = min(free2, dist2)
+                        buf_idx[n_buf] = idx  # exact: flat indices are far below 2**53
+                        buf_d2[n_buf] = dist2
+                        n_buf += 1
+                    elif dist2 < free2:
+                        new = max(old + l_clear, floor)
+                        flat[idx] = new
+                        if _flips(old, new, floor_maxr, lo_min):
+                            r, c = (o, i) if by_rows else (i, o)
+                            _flip(words, r, c, old, new, floor_maxr, lo_min, offs)
+                        n_free += int(new < free_thr) - int(old < free_thr)
+                        n_occ += int(new > occ_thr) - int(old > occ_thr)
         # Clear the noted cells, all of them if no cell held occupied came nearer than the
         # full range, else only those nearer than the nearest such cell (which is kept).
         clear_all = not (free2 < free_end * free_end)
