@@ -151,3 +151,9 @@ def test_the_kernel_keeps_its_summary_in_step_with_the_grid(shape):
         ranges[rng.random(24) < 0.6] = ROBOT.sonar.range_m
         grid.update(pose, ranges)
         assert np.array_equal(grid._summary, grid_summary(grid._buffer))
+    # a copy carries its own summary: both go on in step after it
+    clone = grid.copy()
+    for grid_ in (grid, clone):
+        grid_.update(Pose(width / 2, height / 2, 0.3), np.full(24, ROBOT.sonar.range_m))
+        assert np.array_equal(grid_._summary, grid_summary(grid_._buffer))
+    assert np.array_equal(grid.log_odds, clone.log_odds)

@@ -1,4 +1,5 @@
 import math
+import pickle
 import time
 from dataclasses import replace
 
@@ -158,6 +159,18 @@ def test_same_scans_give_bitwise_equal_grids_and_copy_is_independent():
     assert np.array_equal(grids[0].log_odds, grids[1].log_odds)
     assert not np.array_equal(clone.log_odds, grids[0].log_odds)
     assert clone.scans == grids[0].scans + 1
+
+
+def test_a_pickled_grid_keeps_updating_like_the_original():
+    _, frame = square_room()
+    grid = OccupancyGrid(frame, ROBOT)
+    turn_in_place(grid, 0.2, 0.2, step_deg=30.0)
+    clone = pickle.loads(pickle.dumps(grid))
+    assert np.array_equal(clone.log_odds, grid.log_odds)
+    for grid_ in (grid, clone):
+        grid_.update(Pose(0.15, 0.2, 0.4), np.full(24, 0.05))
+    assert np.array_equal(clone.log_odds, grid.log_odds)
+    assert clone.known_count() == grid.known_count()
 
 
 def test_log_odds_is_read_only():

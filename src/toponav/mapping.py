@@ -169,6 +169,16 @@ class OccupancyGrid:
         other.scans = self.scans
         return other
 
+    def __getstate__(self) -> dict[str, object]:
+        # _lo views the grid inside _buffer: pickle the buffer once, view it again on load
+        state = self.__dict__.copy()
+        del state["_lo"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._lo = log_odds_of(self._buffer)
+
     # -- the update -----------------------------------------------------------------------
     def update(self, pose: Pose, ranges_m: ArrayLike) -> None:
         """Integrate one sonar scan taken at ``pose`` (Bayes rule in log-odds).
