@@ -201,21 +201,25 @@ class OccupancyGrid:
         # the common case (the simulator's float64 vector) costs two attribute checks
         if type(ranges) is not np.ndarray or ranges.dtype is not _FLOAT64:
             ranges = np.asarray(ranges, dtype=np.float64)
+        x_m, y_m, theta_rad = pose.x_m, pose.y_m, pose.theta_rad
+        try:  # the kernel takes floats, ints and numpy scalars as float64 itself
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        except TypeError:  # ranges that are not a vector, or pose fields only float() takes
+            self._require_ranges_shape(ranges)
+            x_m, y_m, theta_rad = float(x_m), float(y_m), float(theta_rad)
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        if status:  # (the kernel also checks the length: one range per sonar)
+            self._raise_for(status, pose, ranges)
+        self.scans += 1
+
+    def _require_ranges_shape(self, ranges: NDArray[np.float64]) -> None:
         if ranges.shape != self._ranges_shape:
             raise InvalidParameterError(
                 f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
             )
-        x_m, y_m, theta_rad = pose.x_m, pose.y_m, pose.theta_rad
-        try:  # the kernel takes floats, ints and numpy scalars as float64 itself
-            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
-        except TypeError:  # anything else float() accepts (a 0-d array, ...)
-            x_m, y_m, theta_rad = float(x_m), float(y_m), float(theta_rad)
-            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
-        if status:
-            self._raise_for(status, pose, ranges)
-        self.scans += 1
 
     def _raise_for(self, status: int, pose: Pose, ranges: NDArray[np.float64]) -> None:
+        self._require_ranges_shape(ranges)
         if status == STATUS_BAD_RANGE:
             raise InvalidParameterError(
                 f"ranges_m must be finite and >= 0, got {np.array2string(ranges, precision=4)}"
