@@ -511,16 +511,22 @@ def scan_kernel(buffer, summary, ranges_m, x_m, y_m, theta_rad):  # noqa: PLR091
     c1 = min(math.floor(uc + body_c), cols - 1)
     for r in range(r0, r1 + 1):
         pv = r + 0.5 - vc
-        for c in range(c0, c1 + 1):
-            pu = c + 0.5 - uc
-            idx = r * cols + c
-            if pu * pu + pv * pv < body2 and flat[idx] != lo_min:  # (rewriting lo_min: no-op)
-                old = flat[idx]
-                flat[idx] = lo_min
-                if _flips(old, lo_min, floor_maxr, lo_min):
-                    _flip(words, r, c, old, lo_min, floor_maxr, lo_min, offs)
-                n_free += 1 - int(old < free_thr)
-                n_occ -= int(old > occ_thr)
+        line_ech = offs[4] + r * offs[1]
+        for w in range(c0 >> 6, (c1 >> 6) + 1):
+            # only the cells above log_odds_min change (most are there already)
+            word = words[line_ech + w] & _word_mask(w, c0, c1)
+            while word != 0:
+                c = (w << 6) + trailing_zeros(word)
+                word &= word - 1
+                pu = c + 0.5 - uc
+                if pu * pu + pv * pv < body2:
+                    idx = r * cols + c
+                    old = flat[idx]
+                    flat[idx] = lo_min
+                    if _flips(old, lo_min, floor_maxr, lo_min):
+                        _flip(words, r, c, old, lo_min, floor_maxr, lo_min, offs)
+                    n_free += 1 - int(old < free_thr)
+                    n_occ -= int(old > occ_thr)
     # The class counts are kept in locals during the loops (a store to `summary` there could
     # alias `lo` for the compiler and forbid keeping values in registers).
     summary[0] += n_free
