@@ -22,14 +22,17 @@ from toponav.inverse_sonar import (
     STATUS_BAD_RANGE,
     STATUS_POSE_OUTSIDE,
     InverseSonarModel,
-    pack_parameters,
+    grid_summary,
+    kernel_buffer,
+    log_odds_of,
     scan_kernel,
-    scratch_size,
 )
 from toponav.robot import RobotSpec, load_robot
 from toponav.types import Pose
 
 __all__ = ["InverseSonarModel", "OccupancyGrid"]
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 class OccupancyGrid:
@@ -74,13 +77,11 @@ class OccupancyGrid:
         self._frame = frame
         self._robot = robot
         self._model = model
-        self._lo = np.zeros(frame.shape, dtype=np.float64)
-        self._counts = np.zeros(2, dtype=np.int64)  # free, occupied
-        self._params = pack_parameters(frame, robot, model)
-        self._scratch = np.empty((3, scratch_size(frame, robot, model)))
-        angles = robot.sonar.angles_rad()
-        # mount directions as (cos, sin): the kernel turns them by the heading, no trig per sonar
-        self._mounts = np.ascontiguousarray(np.stack([np.cos(angles), np.sin(angles)], axis=1))
+        # the kernel's parameters, notes and the grid in one array; _lo views the grid
+        self._buffer = kernel_buffer(frame, robot, model)
+        self._lo = log_odds_of(self._buffer)
+        # free and occupied counts, then the bit planes the kernel keeps in step with _lo
+        self._summary = grid_summary(self._buffer)
         self._n_sonars = robot.sonar.count
         self._ranges_shape = (robot.sonar.count,)
         self.scans = 0
@@ -164,9 +165,19 @@ class OccupancyGrid:
         """An independent copy (same frame, robot, model, values and scan count)."""
         other = OccupancyGrid(self._frame, self._robot, self._model)
         other._lo[...] = self._lo
-        other._counts[...] = self._counts
+        other._summary[...] = self._summary
         other.scans = self.scans
         return other
+
+    def __getstate__(self) -> dict[str, object]:
+        # _lo views the grid inside _buffer: pickle the buffer once, view it again on load
+        state = self.__dict__.copy()
+        del state["_lo"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._lo = log_odds_of(self._buffer)
 
     # -- the update -----------------------------------------------------------------------
     def update(self, pose: Pose, ranges_m: ArrayLike) -> None:
@@ -188,23 +199,27 @@ class OccupancyGrid:
         """
         ranges = ranges_m
         # the common case (the simulator's float64 vector) costs two attribute checks
-        if type(ranges) is not np.ndarray or ranges.dtype != np.float64:
+        if type(ranges) is not np.ndarray or ranges.dtype is not _FLOAT64:
             ranges = np.asarray(ranges, dtype=np.float64)
+        x_m, y_m, theta_rad = pose.x_m, pose.y_m, pose.theta_rad
+        try:  # the kernel takes floats, ints and numpy scalars as float64 itself
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        except TypeError:  # ranges that are not a vector, or pose fields only float() takes
+            self._require_ranges_shape(ranges)
+            x_m, y_m, theta_rad = float(x_m), float(y_m), float(theta_rad)
+            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
+        if status:  # (the kernel also checks the length: one range per sonar)
+            self._raise_for(status, pose, ranges)
+        self.scans += 1
+
+    def _require_ranges_shape(self, ranges: NDArray[np.float64]) -> None:
         if ranges.shape != self._ranges_shape:
             raise InvalidParameterError(
                 f"ranges_m must have shape ({self._n_sonars},), got {ranges.shape}"
             )
-        status = scan_kernel(
-            self._lo,
-            self._counts,
-            self._params,
-            self._mounts,
-            self._scratch,
-            ranges,
-            float(pose.x_m),
-            float(pose.y_m),
-            float(pose.theta_rad),
-        )
+
+    def _raise_for(self, status: int, pose: Pose, ranges: NDArray[np.float64]) -> None:
+        self._require_ranges_shape(ranges)
         if status == STATUS_BAD_RANGE:
             raise InvalidParameterError(
                 f"ranges_m must be finite and >= 0, got {np.array2string(ranges, precision=4)}"
@@ -212,7 +227,6 @@ class OccupancyGrid:
         if status == STATUS_POSE_OUTSIDE:
             self._frame.require_point(pose.x_m, pose.y_m, name="pose")
             raise OutOfMapError(f"pose ({pose.x_m}, {pose.y_m}) is outside the map")
-        self.scans += 1
 
     # -- reading --------------------------------------------------------------------------
     @property
@@ -260,15 +274,15 @@ class OccupancyGrid:
 
     def free_count(self) -> int:
         """Number of free cells (kept up to date by the update; O(1))."""
-        return int(self._counts[0])
+        return int(self._summary[0])
 
     def occupied_count(self) -> int:
         """Number of occupied cells (O(1))."""
-        return int(self._counts[1])
+        return int(self._summary[1])
 
     def known_count(self) -> int:
         """Number of cells classified free or occupied (O(1))."""
-        return int(self._counts[0] + self._counts[1])
+        return int(self._summary[0] + self._summary[1])
 
     def _cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
         self._frame.require_point(x_m, y_m, name="point")
@@ -299,8 +313,7 @@ class OccupancyGrid:
         return "unknown"
 
     def _recount(self) -> None:
-        self._counts[0] = np.count_nonzero(self.free_mask())
-        self._counts[1] = np.count_nonzero(self.occupied_mask())
+        self._summary[...] = grid_summary(self._buffer)
 
     def __repr__(self) -> str:
         return (
