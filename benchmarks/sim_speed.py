@@ -100,9 +100,10 @@ def time_arena(name, steps, repeats, robot):
     occ = np.ascontiguousarray(world.occupied)
     padded, masks, pad = ring_raster(occ, ring.range_m / res)
     table = free_range_table(occ, ring.range_m / res)
-    angles = ring.ray_angles()
-    normals = surface_normals(occ)
-    geometry = np.ascontiguousarray(ring.geometry)
+    angles = ring.ray_angles().ravel()
+    normals = surface_normals(occ).ravel()
+    geometry = ring.geometry.ravel()
+    flat, flat_masks, stride = padded.ravel(), masks.ravel(), padded.shape[1]
     rows = world.frame.rows
     ox, oy = world.frame.origin_xy_m
     noise = np.zeros(ring.count)
@@ -116,8 +117,8 @@ def time_arena(name, steps, repeats, robot):
     for _ in range(repeats):
         t0 = time.process_time()
         for u, v, c, s, th in image:
-            ring_kernel(padded, masks, pad, normals, geometry, u, v, c, s, body, rng_cells,
-                        ring.cos_max_incidence, res, noise, out, th, angles, table)
+            ring_kernel(flat, flat_masks, stride, pad, normals, geometry, u, v, c, s, body,
+                        rng_cells, ring.cos_max_incidence, res, noise, out, th, angles, table)
         ring_times.append((time.process_time() - t0) / len(image))
 
     naive_poses = poses[:: max(1, len(poses) // 1000)]
@@ -125,7 +126,7 @@ def time_arena(name, steps, repeats, robot):
     for _ in range(repeats):
         t0 = time.process_time()
         for x, y, th in naive_poses:
-            naive_ring(occ, res, geometry, x, y, th, robot.body_radius_m, ring.range_m,
+            naive_ring(occ, res, ring.geometry, x, y, th, robot.body_radius_m, ring.range_m,
                        (ox, oy, rows))
         naive_times.append((time.process_time() - t0) / len(naive_poses))
 

@@ -200,9 +200,10 @@ def test_ring_with_table_equals_ring_without(occ, u, v, theta):
     for table in (np.zeros(0, np.uint8), free_range_table(occ, ring.range_m / RES)):
         out = np.empty(ring.count)
         ring_kernel(
-            padded, masks, pad, normals, ring.geometry, u, v, math.cos(theta), math.sin(theta),
+            padded.ravel(), masks.ravel(), padded.shape[1], pad, normals.ravel(),
+            ring.geometry.ravel(), u, v, math.cos(theta), math.sin(theta),
             robot.body_radius_m / RES, ring.range_m / RES, ring.cos_max_incidence, RES, noise,
-            out, theta, ring.ray_angles(), table,
+            out, theta, ring.ray_angles().ravel(), table,
         )
         outs.append(out.tobytes())
     assert outs[0] == outs[1]

@@ -3,9 +3,10 @@
 One :class:`toponav.simulator.Simulator` step is one call of :func:`packed_step_kernel`:
 wheel limits, the exact arc, the disc collision test (:func:`disc_is_clear`, with the
 distance field of :func:`clearance_field` as its fast accept) and the sonar ring. Every array
-the step reads is packed into two flat buffers (float64 and uint8) whose sizes and offsets
-sit at the tail of the parameter vector; the ``P_*`` indices below are that layout, shared
-with the packing code in :meth:`toponav.simulator.Simulator._install`. The physics is
+the step reads is packed into one flat float64 buffer (the byte rasters in its tail, read
+through a ``uint8`` view) whose sizes and offsets sit at the tail of the parameter vector;
+the ``P_*`` indices below are that layout, shared with the packing code in
+:meth:`toponav.simulator.Simulator._install`. The physics is
 described in the :mod:`toponav.simulator` docstring.
 """
 
@@ -29,9 +30,9 @@ NOISE_BLOCK = 512
 # Layout of the parameter vector handed to the step kernel.
 P_RES, P_OX, P_OY, P_ROWS, P_RADIUS, P_WHEEL, P_AXLE, P_WMAX, P_DT = range(9)
 P_RANGE, P_COSINC = 9, 10
-# The rest of the layout: sizes and offsets of the arrays packed into the two buffers that
+# The rest of the layout: sizes and offsets of the arrays packed into the one buffer that
 # one Python call hands to the step kernel (numba's dispatch costs ~60 ns per array
-# argument: 14 arguments were ~0.85 us of each step, 6 are ~0.3 us).
+# argument: 14 arguments were ~0.85 us of each step, 5 are ~0.25 us).
 P_COLS, P_PAD, P_COUNT, P_GEOM_RAYS, P_NORMALS = 11, 12, 13, 14, 15
 P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE = 16, 17, 18, 19, 20
 P_O_OCC, P_O_PADDED, P_O_MASKS = 21, 22, 23
@@ -65,17 +66,19 @@ def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
-def disc_is_clear(occ, clear, u, v, radius):
-    """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing."""
-    rows = occ.shape[0]
-    cols = occ.shape[1]
+def disc_is_clear(occ, clear, cols, u, v, radius):  # noqa: PLR0917
+    """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing.
+
+    ``occ`` and ``clear`` (:func:`clearance_field`) are raveled rasters ``cols`` wide.
+    """
+    rows = occ.shape[0] // cols
     col = math.floor(u)
     row = math.floor(v)
     if row < 0 or col < 0 or row >= rows or col >= cols:
         return False
     need = radius + _CONTACT_MARGIN_CELLS
     # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
-    if clear[row, col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
+    if clear[row * cols + col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
         return True
     need2 = need * need
     for r in range(math.floor(v - need), math.floor(v + need) + 1):
@@ -84,7 +87,7 @@ def disc_is_clear(occ, clear, u, v, radius):
         row_out = r < 0 or r >= rows
         for c in range(math.floor(u - need), math.floor(u + need) + 1):
             # Occupancy first: most cells near the disc are free and need no distance.
-            if row_out or c < 0 or c >= cols or occ[r, c]:
+            if row_out or c < 0 or c >= cols or occ[r * cols + c]:
                 du = u - min(max(u, c), c + 1.0)
                 if du * du + dv2 < need2:
                     return False
@@ -103,16 +106,19 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 @njit(cache=True)
 def step_kernel(  # noqa: PLR0917
     occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
-    noise_row, out, ray_angles, free_table,
+    out, ray_angles, free_table,
 ):
     """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
 
+    The arrays are flat (see :func:`toponav.sonar.ring_kernel`; ``occ`` and ``clear`` as in
+    :func:`disc_is_clear`, ``padded`` ``cols + 2 pad`` wide); ``noise`` is this scan's row.
     Returns ``(x, y, theta, collided)`` so the caller need not read the state back.
     """
     res = params[P_RES]
     ox = params[P_OX]
     oy = params[P_OY]
     rows = params[P_ROWS]
+    cols = int(params[P_COLS])
     radius = params[P_RADIUS]
     wheel = params[P_WHEEL]
     axle = params[P_AXLE]
@@ -141,14 +147,14 @@ def step_kernel(  # noqa: PLR0917
         for k in range(1, n_sub + 1):
             hi = k / n_sub
             px, py = _arc_point(x, y, theta, v, omega, hi * dt)
-            if disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+            if disc_is_clear(occ, clear, cols, (px - ox) / res, rows - (py - oy) / res, radius):
                 lo = hi
                 continue
             collided = True
             for _ in range(_BISECTIONS):
                 mid = 0.5 * (lo + hi)
                 px, py = _arc_point(x, y, theta, v, omega, mid * dt)
-                if disc_is_clear(occ, clear, (px - ox) / res, rows - (py - oy) / res, radius):
+                if disc_is_clear(occ, clear, cols, (px - ox) / res, rows - (py - oy) / res, radius):
                     lo = mid
                 else:
                     hi = mid
@@ -164,52 +170,51 @@ def step_kernel(  # noqa: PLR0917
     state[2] = theta
     state[3] += abs(v) * dt * fraction
     ring_kernel(
-        padded, masks, pad, normals, geometry, (x - ox) / res, rows - (y - oy) / res,
-        math.cos(theta), math.sin(theta), radius, params[P_RANGE], params[P_COSINC],
-        res, noise[noise_row], out, theta, ray_angles, free_table,
+        padded, masks, cols + 2 * pad, pad, normals, geometry, (x - ox) / res,
+        rows - (y - oy) / res, math.cos(theta), math.sin(theta), radius, params[P_RANGE],
+        params[P_COSINC], res, noise, out, theta, ray_angles, free_table,
     )
     return x, y, theta, collided
 
 
 @njit(cache=True)
-def packed_step_kernel(fbuf, bbuf, v_cmd, omega_cmd, noise_row, out):  # noqa: PLR0917
-    """:func:`step_kernel` on the arrays packed into ``fbuf`` (float64) and ``bbuf`` (uint8).
+def packed_step_kernel(buf, v_cmd, omega_cmd, noise_row, out):
+    """:func:`step_kernel` on the arrays packed into ``buf`` (float64 words).
 
-    ``fbuf`` starts with the parameter vector, whose tail gives the sizes and offsets.
+    ``buf`` starts with the parameter vector, whose tail gives the sizes and the offsets of
+    the float arrays (in words) and of the byte arrays (in bytes of ``buf`` viewed as
+    ``uint8``). Every array is a slice: no reshape (numba's costs ~40 ns a call).
     """
-    p = fbuf[:N_PARAMS]
+    p = buf[:N_PARAMS]
     rows = int(p[P_ROWS])
     cols = int(p[P_COLS])
     pad = int(p[P_PAD])
     count = int(p[P_COUNT])
     n_geom = int(p[P_GEOM_RAYS])
     n = rows * cols
-    prows = rows + 2 * pad
-    pcols = cols + 2 * pad
+    n_padded = (rows + 2 * pad) * (cols + 2 * pad)
     o = int(p[P_O_STATE])
-    state = fbuf[o : o + 4]
+    state = buf[o : o + 4]
     o = int(p[P_O_GEOM])
-    geometry = fbuf[o : o + count * n_geom * 2].reshape((count, n_geom, 2))
+    geometry = buf[o : o + count * n_geom * 2]
     o = int(p[P_O_CLEAR])
-    clear = fbuf[o : o + n].reshape((rows, cols))
+    clear = buf[o : o + n]
     o = int(p[P_O_NORMALS])
-    if p[P_NORMALS] > 0.0:
-        normals = fbuf[o : o + 2 * n].reshape((2, rows, cols))
-    else:
-        normals = fbuf[o : o + 1].reshape((1, 1, 1))
-    o = int(p[P_O_NOISE])
-    noise = fbuf[o : o + NOISE_BLOCK * count].reshape((NOISE_BLOCK, count))
-    o = int(p[P_O_OCC])
-    occ = bbuf[o : o + n].reshape((rows, cols))
-    o = int(p[P_O_PADDED])
-    padded = bbuf[o : o + prows * pcols].reshape((prows, pcols))
-    o = int(p[P_O_MASKS])
-    masks = bbuf[o : o + 2 * prows * pcols].reshape((2, prows, pcols))
+    normals = buf[o : o + (2 * n if p[P_NORMALS] > 0.0 else 1)]
+    o = int(p[P_O_NOISE]) + noise_row * count
+    noise = buf[o : o + count]
     o = int(p[P_O_ANGLES])
-    ray_angles = fbuf[o : o + count * (n_geom - 1)].reshape((count, n_geom - 1))
+    ray_angles = buf[o : o + count * (n_geom - 1)]
+    cells = buf.view(np.uint8)
+    o = int(p[P_O_OCC])
+    occ = cells[o : o + n]
+    o = int(p[P_O_PADDED])
+    padded = cells[o : o + n_padded]
+    o = int(p[P_O_MASKS])
+    masks = cells[o : o + 2 * n_padded]
     o = int(p[P_O_TABLE])
-    free_table = bbuf[o : o + int(p[P_TABLE_SIZE])]
+    free_table = cells[o : o + int(p[P_TABLE_SIZE])]
     return step_kernel(
         occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
-        noise_row, out, ray_angles, free_table,
+        out, ray_angles, free_table,
     )

@@ -229,13 +229,14 @@ class Simulator:
         params[P_COUNT] = self._ring.count
         params[P_GEOM_RAYS] = self._geometry.shape[1]
         params[P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
-        # Pack (offsets in elements); the float32 normals are widened exactly.
         range_cells = self._ring.range_m / res
         if range_cells <= TABLE_MAX_RANGE_CELLS and occ.size <= TABLE_MAX_CELLS:
             table = free_range_table(occ, range_cells)
         else:
             table = np.zeros(0, np.uint8)
         params[P_TABLE_SIZE] = table.size
+        # The float arrays (offsets in words), then the byte arrays (offsets in bytes of the
+        # buffer's uint8 view); the float32 normals are widened exactly.
         floats = [
             params, self._state, self._geometry, clear, normals, self._noise,
             self._ring.ray_angles(),
@@ -244,20 +245,22 @@ class Simulator:
         keys = (P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE, P_O_ANGLES)
         for i, key in enumerate(keys):
             params[key] = offsets[i + 1]
-        fbuf = np.concatenate([a.ravel().astype(np.float64) for a in floats])
         cells = [occ, padded, masks, table]
-        boffsets = np.cumsum([0] + [a.size for a in cells])
+        boffsets = 8 * int(offsets[-1]) + np.cumsum([0] + [a.size for a in cells])
         for i, key in enumerate((P_O_OCC, P_O_PADDED, P_O_MASKS, P_O_TABLE)):
-            fbuf[key] = boffsets[i]
-        bbuf = np.concatenate([a.ravel().astype(np.uint8) for a in cells])
-        self._fbuf = fbuf
-        self._bbuf = bbuf
-        # Views into the buffers: the kernel updates state and reads noise in place.
-        self._params = fbuf[:N_PARAMS]
-        self._state = fbuf[offsets[1] : offsets[1] + 4]
-        self._noise = fbuf[offsets[5] : offsets[6]].reshape(self._noise.shape)
-        self._occ = bbuf[: occ.size].reshape(occ.shape)
-        self._clear = fbuf[offsets[3] : offsets[4]].reshape(clear.shape)
+            params[key] = boffsets[i]
+        buf = np.zeros(-(-int(boffsets[-1]) // 8))
+        buf[: offsets[-1]] = np.concatenate([a.ravel().astype(np.float64) for a in floats])
+        buf.view(np.uint8)[boffsets[0] : boffsets[-1]] = np.concatenate(
+            [a.ravel().astype(np.uint8) for a in cells]
+        )
+        self._buf = buf
+        # Views into the buffer: the kernel updates state and reads noise in place.
+        self._params = buf[:N_PARAMS]
+        self._state = buf[offsets[1] : offsets[1] + 4]
+        self._noise = buf[offsets[5] : offsets[6]].reshape(self._noise.shape)
+        self._occ = buf.view(np.uint8)[boffsets[0] : boffsets[1]]
+        self._clear = buf[offsets[3] : offsets[4]]
 
     def replace_world(self, world: World) -> None:
         """Swap the ground truth for one with the same frame (a door closes mid-run).
@@ -288,7 +291,8 @@ class Simulator:
         res = self._params[P_RES]
         u = (x - self._params[P_OX]) / res
         v = self._params[P_ROWS] - (y - self._params[P_OY]) / res
-        return bool(disc_is_clear(self._occ, self._clear, u, v, self._params[P_RADIUS]))
+        cols = int(self._params[P_COLS])
+        return bool(disc_is_clear(self._occ, self._clear, cols, u, v, self._params[P_RADIUS]))
 
     # -- episode -----------------------------------------------------------------------
 
@@ -326,7 +330,7 @@ class Simulator:
         ranges = np.empty(self._ring.count)
         row = self._noise_row_index()  # may redraw self._noise: take the row first
         # A zero command scans at the start without moving (same kernel as every step).
-        packed_step_kernel(self._fbuf, self._bbuf, 0.0, 0.0, row, ranges)
+        packed_step_kernel(self._buf, 0.0, 0.0, row, ranges)
         self._pose = Pose(float(start.x_m), float(start.y_m), theta)
         return Observation(0.0, self._pose, ranges, False)
 
@@ -367,7 +371,7 @@ class Simulator:
         else:
             self._noise_row = row + 1
         ranges = _np_empty(self._count)
-        x, y, theta, collided = packed_step_kernel(self._fbuf, self._bbuf, v, omega, row, ranges)
+        x, y, theta, collided = packed_step_kernel(self._buf, v, omega, row, ranges)
         self._steps = steps = self._steps + 1
         if collided:
             self.collisions += 1

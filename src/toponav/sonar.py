@@ -169,16 +169,25 @@ class SonarRing:
 
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
-    padded, masks, pad, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells, range_cells,
-    cos_max_inc, res_m, noise_m, out_m, theta, ray_angles, free_table,
+    flat, masks, stride, pad, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells,
+    range_cells, cos_max_inc, res_m, noise_m, out_m, theta, ray_angles, free_table,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
-    ``padded``, ``masks``, ``pad`` come from :func:`ring_raster`; coordinates are those of the
-    unpadded raster. ``normals`` is the :func:`surface_normals` field (any other shape uses the
-    cell faces; ignored when the rule is off, ``cos_max_inc <= -1``). ``noise_m`` holds one
-    pre-drawn noise value per sonar (metres, already scaled). Results are metres from the
-    body edge.
+    Every array is flat (1-D), so that the simulator can hand over slices of its packed
+    buffer (numba's ``reshape`` costs ~40 ns a call, about 0.4 us a step for the dozen
+    arrays of a step):
+
+    - ``flat``, ``masks``: :func:`ring_raster`'s ``padded`` and ``masks`` raveled (C order),
+      ``stride`` = ``padded.shape[1]``, ``pad`` its border; coordinates are those of the
+      unpadded raster;
+    - ``normals``: the :func:`surface_normals` field raveled (``u`` plane, then ``v``); any
+      other size uses the cell faces (ignored when the rule is off, ``cos_max_inc <= -1``);
+    - ``geometry``, ``ray_angles``: :attr:`SonarRing.geometry` and
+      :meth:`SonarRing.ray_angles` raveled; the number of sonars is ``out_m.size``.
+
+    ``noise_m`` holds one pre-drawn noise value per sonar (metres, already scaled). Results
+    are metres from the body edge.
 
     ``free_table`` is a :func:`free_range_table` of the raster (empty: not used), looked up
     with the ray's world angle ``theta + ray_angles[k, j]`` (within 1e-15 rad of its unit
@@ -190,27 +199,30 @@ def ring_kernel(  # noqa: PLR0917
     Both give the exact traversal's result bit for bit.
     """
     range_m = range_cells * res_m
-    stride = padded.shape[1]
-    rows = padded.shape[0] - 2 * pad
+    n_padded = flat.shape[0]
+    rows = n_padded // stride - 2 * pad
     cols = stride - 2 * pad
-    flat = padded.reshape(padded.shape[0] * stride)
+    n_cells = rows * cols
     base = pad * stride + pad
-    mask_v = masks[0].reshape(flat.shape[0])  # strips across u-major rays (along v)
-    mask_u = masks[1].reshape(flat.shape[0])  # strips across v-major rays (along u)
+    mask_v = masks[:n_padded]  # strips across u-major rays (along v)
+    mask_u = masks[n_padded:]  # strips across v-major rays (along u)
+    count = out_m.shape[0]
+    n_geom = geometry.shape[0] // (2 * count)  # mount vector + one per ray
     use_rule = cos_max_inc > -1.0
-    use_field = use_rule and normals.shape[0] == 2 and normals.shape[1] == rows
-    use_table = free_table.shape[0] == rows * cols * FREE_BINS
+    use_field = use_rule and normals.shape[0] == 2 * n_cells
+    use_table = free_table.shape[0] == n_cells * FREE_BINS
     bin_scale = FREE_BINS / (2.0 * math.pi)
-    for k in range(geometry.shape[0]):
+    for k in range(count):
+        g = 2 * n_geom * k  # geometry[k, 0, 0]
         # World heading (cos, sin) -> image direction (cos, -sin).
-        mx = geometry[k, 0, 0] * cos_th - geometry[k, 0, 1] * sin_th
-        my = geometry[k, 0, 0] * sin_th + geometry[k, 0, 1] * cos_th
+        mx = geometry[g] * cos_th - geometry[g + 1] * sin_th
+        my = geometry[g] * sin_th + geometry[g + 1] * cos_th
         su = u_c + body_cells * mx
         sv = v_c - body_cells * my
         # The start cell is shared by the cone's rays: locate it once.
         col = math.floor(su)
         row = math.floor(sv)
-        n_rays = geometry.shape[1]
+        n_rays = n_geom
         best = range_cells
         if row < 0 or col < 0 or row >= rows or col >= cols:
             best = 0.0  # sensor outside the raster (the body touches its edge): echo at 0
@@ -225,15 +237,17 @@ def ring_kernel(  # noqa: PLR0917
         frac_v = sv - row
         cell_bins = (row * cols + col) * FREE_BINS
         for j in range(1, n_rays):
-            dx = geometry[k, j, 0] * cos_th - geometry[k, j, 1] * sin_th
-            dy = geometry[k, j, 0] * sin_th + geometry[k, j, 1] * cos_th
+            gj = g + 2 * j
+            dx = geometry[gj] * cos_th - geometry[gj + 1] * sin_th
+            dy = geometry[gj] * sin_th + geometry[gj + 1] * cos_th
             du = dx
             dv = -dy
             # Bounded by the best echo so far: a ray can only matter if it beats it.
             if use_table:
                 # Free up to t_skip: past the bound the traversal would return `best`;
                 # short of it the traversal counts its way to t_skip without the merge.
-                b = math.floor((theta + ray_angles[k, j - 1]) * bin_scale) & (FREE_BINS - 1)
+                angle = theta + ray_angles[(n_geom - 1) * k + j - 1]
+                b = math.floor(angle * bin_scale) & (FREE_BINS - 1)
                 t_skip = free_table[cell_bins + b] * _FREE_UNIT
                 if t_skip >= best + 1e-6:
                     continue
@@ -256,8 +270,8 @@ def ring_kernel(  # noqa: PLR0917
                     fu = math.floor(su + t * du + 0.5 * nu)
                     fv = math.floor(sv + t * dv + 0.5 * nv)
                     if 0 <= fu < cols and 0 <= fv < rows:
-                        gu = normals[0, fv, fu]
-                        gv = normals[1, fv, fu]
+                        gu = normals[fv * cols + fu]
+                        gv = normals[n_cells + fv * cols + fu]
                         if gu != 0.0 or gv != 0.0:
                             nu = gu
                             nv = gv
@@ -322,9 +336,9 @@ def cast_ring(
     out = np.empty(ring.count)
     padded, masks, pad = ring_raster(occ, ring.range_m / res)
     ring_kernel(
-        padded, masks, pad, normals, ring.geometry, u, v,
-        math.cos(pose.theta_rad), math.sin(pose.theta_rad),
+        padded.ravel(), masks.ravel(), padded.shape[1], pad, normals.ravel(),
+        ring.geometry.ravel(), u, v, math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
-        pose.theta_rad, ring.ray_angles(), np.zeros(0, np.uint8),
+        pose.theta_rad, ring.ray_angles().ravel(), np.zeros(0, np.uint8),
     )
     return out
