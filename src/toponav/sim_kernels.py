@@ -65,6 +65,31 @@ def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
     return np.ascontiguousarray(edt - _HALF_DIAGONAL)
 
 
+@njit(cache=True, inline="always")
+def _field_verdict(clear, rows, cols, u, v, need):  # noqa: PLR0917
+    """The O(1) part of the disc test: ``0`` overlap, ``1`` clear, ``2`` undecided.
+
+    Overlap: the centre is off the raster; clear: the distance field accepts; undecided: the
+    nearby cells must be checked.
+    """
+    col = math.floor(u)
+    row = math.floor(v)
+    if row < 0 or col < 0 or row >= rows or col >= cols:
+        return 0
+    # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
+    if clear[row * cols + col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
+        return 1
+    return 2
+
+
+@njit(cache=True, inline="always")
+def _square_overlaps(u, v, r, c, need2):
+    """Whether the square of cell ``(r, c)`` comes within ``sqrt(need2)`` of ``(u, v)``."""
+    dv = v - min(max(v, r), r + 1.0)
+    du = u - min(max(u, c), c + 1.0)
+    return du * du + dv * dv < need2
+
+
 @njit(cache=True)
 def disc_is_clear(occ, clear, cols, u, v, radius):  # noqa: PLR0917
     """Whether a disc of ``radius`` cells at image point ``(u, v)`` overlaps nothing.
@@ -72,25 +97,66 @@ def disc_is_clear(occ, clear, cols, u, v, radius):  # noqa: PLR0917
     ``occ`` and ``clear`` (:func:`clearance_field`) are raveled rasters ``cols`` wide.
     """
     rows = occ.shape[0] // cols
-    col = math.floor(u)
-    row = math.floor(v)
-    if row < 0 or col < 0 or row >= rows or col >= cols:
-        return False
     need = radius + _CONTACT_MARGIN_CELLS
-    # Fast accept: the field bounds the distance at the cell centre (1-Lipschitz).
-    if clear[row * cols + col] - math.hypot(u - col - 0.5, v - row - 0.5) >= need:
-        return True
+    verdict = _field_verdict(clear, rows, cols, u, v, need)
+    if verdict < 2:
+        return verdict == 1
     need2 = need * need
     for r in range(math.floor(v - need), math.floor(v + need) + 1):
-        dv = v - min(max(v, r), r + 1.0)
-        dv2 = dv * dv
         row_out = r < 0 or r >= rows
         for c in range(math.floor(u - need), math.floor(u + need) + 1):
             # Occupancy first: most cells near the disc are free and need no distance.
+            if (row_out or c < 0 or c >= cols or occ[r * cols + c]) and _square_overlaps(
+                u, v, r, c, need2
+            ):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _blocked_cells_near(occ, cols, u, v, reach):
+    """``(row, col)`` of the occupied or off-raster cells within ``reach`` of ``(u, v)``.
+
+    The window :func:`disc_is_clear` scans, widened from its ``need`` to ``reach``.
+    """
+    rows = occ.shape[0] // cols
+    r0 = math.floor(v - reach)
+    c0 = math.floor(u - reach)
+    n_r = math.floor(v + reach) - r0 + 1
+    n_c = math.floor(u + reach) - c0 + 1
+    cells = np.empty((n_r * n_c, 2), np.int64)
+    n = 0
+    for r in range(r0, r0 + n_r):
+        row_out = r < 0 or r >= rows
+        for c in range(c0, c0 + n_c):
             if row_out or c < 0 or c >= cols or occ[r * cols + c]:
-                du = u - min(max(u, c), c + 1.0)
-                if du * du + dv2 < need2:
-                    return False
+                cells[n, 0] = r
+                cells[n, 1] = c
+                n += 1
+    return cells[:n]
+
+
+@njit(cache=True)
+def _disc_is_clear_among(cells, clear, rows, cols, u, v, radius):  # noqa: PLR0917
+    """:func:`disc_is_clear` with the window's blocked cells taken from ``cells``.
+
+    ``cells`` (from :func:`_blocked_cells_near`) holds at least the blocked cells of this
+    disc's window: the same cells meet the same test, so the answer is the same.
+    """
+    need = radius + _CONTACT_MARGIN_CELLS
+    verdict = _field_verdict(clear, rows, cols, u, v, need)
+    if verdict < 2:
+        return verdict == 1
+    need2 = need * need
+    r_lo = math.floor(v - need)
+    r_hi = math.floor(v + need)
+    c_lo = math.floor(u - need)
+    c_hi = math.floor(u + need)
+    for i in range(cells.shape[0]):
+        r = cells[i, 0]
+        c = cells[i, 1]
+        if r_lo <= r <= r_hi and c_lo <= c <= c_hi and _square_overlaps(u, v, r, c, need2):
+            return False
     return True
 
 
@@ -118,6 +184,7 @@ def step_kernel(  # noqa: PLR0917
     ox = params[P_OX]
     oy = params[P_OY]
     rows = params[P_ROWS]
+    n_rows = int(rows)
     cols = int(params[P_COLS])
     radius = params[P_RADIUS]
     wheel = params[P_WHEEL]
@@ -151,10 +218,18 @@ def step_kernel(  # noqa: PLR0917
                 lo = hi
                 continue
             collided = True
+            # Every bisection point lies within one sub-step's arc length of the pose at
+            # `lo`: gather the blocked cells near there once (the bisection's window scans
+            # were most of a contact step).
+            px, py = _arc_point(x, y, theta, v, omega, lo * dt)
+            reach = radius + _CONTACT_MARGIN_CELLS + travel_cells / n_sub + 1e-6
+            cells = _blocked_cells_near(occ, cols, (px - ox) / res, rows - (py - oy) / res, reach)
             for _ in range(_BISECTIONS):
                 mid = 0.5 * (lo + hi)
                 px, py = _arc_point(x, y, theta, v, omega, mid * dt)
-                if disc_is_clear(occ, clear, cols, (px - ox) / res, rows - (py - oy) / res, radius):
+                u = (px - ox) / res
+                v_img = rows - (py - oy) / res
+                if _disc_is_clear_among(cells, clear, n_rows, cols, u, v_img, radius):
                     lo = mid
                 else:
                     hi = mid
