@@ -337,8 +337,9 @@ class Simulator:
     def _noise_row_index(self) -> int:
         if self._noise_row >= NOISE_BLOCK:
             if self._ring.noise_std_m > 0:
-                # Written in place: the kernel reads the block from its packed buffer.
-                self._noise[...] = self._rng.standard_normal(self._noise.shape)
+                # Drawn in place (the same values as a fresh array): the kernel reads the
+                # block from its packed buffer.
+                self._rng.standard_normal(out=self._noise)
                 self._noise *= self._ring.noise_std_m
             self._noise_row = 0
         row = self._noise_row
@@ -363,10 +364,11 @@ class Simulator:
         # One test for both (x * 0 is nan for inf and nan); this method is the hot path.
         if v * 0.0 + omega * 0.0 != 0.0:
             raise InvalidParameterError(f"command must be finite, got {command}")
-        if self._pose is None:
-            self._require_reset()
         row = self._noise_row
         if row >= NOISE_BLOCK:
+            # Also the first step's path (the row starts past the block until a reset), so
+            # the reset check costs nothing on the other steps.
+            self._require_reset()
             row = self._noise_row_index()
         else:
             self._noise_row = row + 1
