@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from toponav.ray_bounds import FREE_BINS, _strip_skip, free_range_table, ring_raster
@@ -30,6 +30,9 @@ def _box(n=100, wall=2):
     t_end=st.floats(0.0, 20.0),
     grid_aligned=st.booleans(),
 )
+# A subnormal direction component from a cell edge (1 / d overflows: 0 * inf).
+@example(np.random.default_rng(0).random((40, 40)) < 0.08, 0.0, 9.0, -5e-324, 5.0, False)
+@example(np.random.default_rng(0).random((40, 40)) < 0.08, 0.0, 2.0, -5e-324, 3.0, False)
 def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, grid_aligned):
     """A strip 'miss' means the exact cast meets nothing; a skip gives the same bits."""
     if grid_aligned:  # starts on cell edges and vertices, the rounding-sensitive cases

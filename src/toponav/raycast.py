@@ -169,6 +169,10 @@ def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t,
         step_u = 1 if dir_u > 0.0 else -1
         t_max_u = ((1.0 - frac_u) if dir_u > 0.0 else -frac_u) * inv_u
         t_delta_u = abs(inv_u)
+        if math.isnan(t_max_u):
+            # 0 * inf: a subnormal component (1 / d overflows) from the cell's edge crosses
+            # it at once, as in cast_ray_kernel's division; no other case changes.
+            t_max_u = 0.0
     else:
         step_u = 0
         t_max_u = inf
@@ -178,6 +182,8 @@ def cast_ray_cell_kernel(flat, stride, idx, frac_u, frac_v, dir_u, dir_v, max_t,
         step_v = stride if dir_v > 0.0 else -stride
         t_max_v = ((1.0 - frac_v) if dir_v > 0.0 else -frac_v) * inv_v
         t_delta_v = abs(inv_v)
+        if math.isnan(t_max_v):  # 0 * inf, as for u
+            t_max_v = 0.0
     else:
         step_v = 0
         t_max_v = inf
