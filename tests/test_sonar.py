@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
@@ -189,6 +189,8 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
     v=st.floats(4.0, 36.0),
     theta=st.floats(-math.pi, math.pi),
 )
+# A subnormal heading: the centre ray's v component is subnormal (see test_ray_bounds).
+@example(np.random.default_rng(893650).random((40, 40)) < 0.08, 19.0, 4.0, 5e-324)
 def test_ring_with_table_equals_ring_without(occ, u, v, theta):
     """The free-range table and strip tests only skip work: same ranges bit for bit."""
     robot = KHEPERA  # incidence rule on

@@ -16,6 +16,7 @@ Both are conservative by margins (1e-6 cells, 1e-6 rad) far above the traversal'
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -131,17 +132,44 @@ _FREE_UNIT = 0.125
 _FREE_EPS_RAD = 1e-6
 
 
+def _entry_distance(angle: float, box: tuple[float, float, float, float]) -> float:
+    """Distance along the ray from the origin at world ``angle`` to ``box``, or ``inf``.
+
+    ``box`` is ``(u_lo, u_hi, v_lo, v_hi)`` in image axes (slab test).
+    """
+    t_in, t_out = 0.0, math.inf
+    for d, lo, hi in ((math.cos(angle), box[0], box[1]), (-math.sin(angle), box[2], box[3])):
+        if d == 0.0:
+            if lo > 0.0 or hi < 0.0:
+                return math.inf
+            continue
+        t_a, t_b = sorted((lo / d, hi / d))
+        t_in, t_out = max(t_in, t_a), min(t_out, t_b)
+    return t_in if t_in <= t_out else math.inf
+
+
+@functools.cache
 def _offset_table(reach_cells: float) -> NDArray[np.float64]:
-    """Rows ``(dv, du, first_bin, n_bins, dist)`` for every cell offset within ``reach``."""
+    """Rows ``(dv, du, first_bin, n_bins, q_0, q_1, ...)`` for every cell offset in reach.
+
+    ``q_m`` is the entry (eighths of a cell, rounded down) the offset gives bin
+    ``first_bin + m``: the nearest point of the offset cell's square minus the start cell's
+    (a 2 x 2 square around ``(du, dv)``) within that bin's inflated wedge of directions.
+    Where the square's nearest point lies outside the wedge, that point is on one of the
+    wedge's two edge rays, at the ray's entry into the square. Padded with the cap.
+    """
     k = math.ceil(reach_cells) + 1
     width = 2.0 * math.pi / FREE_BINS
+    cap = math.floor(reach_cells / _FREE_UNIT)
     rows = []
     for dv in range(-k, k + 1):
         for du in range(-k, k + 1):
             if du == 0 and dv == 0:
                 continue
-            # The offset cell's square minus the start cell's: a 2 x 2 square around (du, dv).
-            dist = math.hypot(max(abs(du) - 1, 0), max(abs(dv) - 1, 0))
+            box = (du - 1.0, du + 1.0, dv - 1.0, dv + 1.0)
+            near_u = min(max(0.0, box[0]), box[1])
+            near_v = min(max(0.0, box[2]), box[3])
+            dist = math.hypot(near_u, near_v)
             if dist > reach_cells:
                 continue
             centre = math.atan2(-dv, du)  # world angle of image offset (du, dv)
@@ -153,12 +181,29 @@ def _offset_table(reach_cells: float) -> NDArray[np.float64]:
             ]
             lo = math.floor((centre + min(rel) - _FREE_EPS_RAD) / width)
             hi = math.floor((centre + max(rel) + _FREE_EPS_RAD) / width)
-            rows.append((dv, du, lo, hi - lo + 1, dist))
-    return np.array(rows, dtype=np.float64)
+            near = math.atan2(-near_v, near_u)
+            qs = []
+            for b in range(lo, hi + 1):
+                a0 = b * width - _FREE_EPS_RAD
+                a1 = (b + 1) * width + _FREE_EPS_RAD
+                d = dist
+                if dist > 0.0 and math.remainder(near - 0.5 * (a0 + a1), 2.0 * math.pi) ** 2 > (
+                    0.5 * (a1 - a0)
+                ) ** 2:
+                    entry = min(_entry_distance(a0, box), _entry_distance(a1, box))
+                    if entry < math.inf:  # (a miss cannot happen; the square bound stays)
+                        d = max(dist, entry * (1.0 - 1e-12) - 1e-9)
+                qs.append(min(cap, max(0, math.floor((d - 1e-6) / _FREE_UNIT))))
+            rows.append((dv, du, lo, hi - lo + 1, *qs))
+    table = np.full((len(rows), 4 + max(len(r) - 4 for r in rows)), float(cap))
+    for i, r in enumerate(rows):
+        table[i, : len(r)] = r
+    table.setflags(write=False)  # shared by every table of this reach
+    return table
 
 
 @njit(cache=True)
-def _fill_free_range(padded1, offsets, cap, out):
+def _fill_free_range(padded1, offsets, out):
     rows = padded1.shape[0] - 2
     cols = padded1.shape[1] - 2
     for r in range(padded1.shape[0]):
@@ -177,12 +222,11 @@ def _fill_free_range(padded1, offsets, cap, out):
                 col = c - 1 - int(offsets[i, 1])
                 if row < 0 or col < 0 or row >= rows or col >= cols or padded1[row + 1, col + 1]:
                     continue
-                q = min(cap, max(0, math.floor((offsets[i, 4] - 1e-6) / _FREE_UNIT)))
                 first = int(offsets[i, 2])
                 base = (row * cols + col) * FREE_BINS
-                for b in range(first, first + int(offsets[i, 3])):
-                    j = base + (b & (FREE_BINS - 1))
-                    out[j] = min(out[j], q)
+                for m in range(int(offsets[i, 3])):
+                    j = base + ((first + m) & (FREE_BINS - 1))
+                    out[j] = min(out[j], int(offsets[i, 4 + m]))
 
 
 def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
@@ -210,7 +254,6 @@ def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[
     reach = float(range_cells) + 1.0
     if reach * 8 > 254:
         raise InvalidParameterError(f"range_cells must be <= 30, got {range_cells}")
-    cap = math.floor(reach / _FREE_UNIT)
-    out = np.full(blocked.size * FREE_BINS, cap, np.uint8)
-    _fill_free_range(pad_blocked(blocked), _offset_table(reach), cap, out)
+    out = np.full(blocked.size * FREE_BINS, math.floor(reach / _FREE_UNIT), np.uint8)
+    _fill_free_range(pad_blocked(blocked), _offset_table(reach), out)
     return out
