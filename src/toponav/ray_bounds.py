@@ -236,10 +236,12 @@ def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[
     the distance at which any ray starting anywhere in free cell ``(r, c)`` with a world
     angle in bin ``b`` (width ``2 pi / FREE_BINS``, inflated by :data:`_FREE_EPS_RAD`) first
     touches a blocked closed square (outside the raster counts as blocked). Blocked cells
-    farther than ``range_cells + 1`` are ignored (the ring never looks that far). A blocked
-    square is touched along a direction only if the direction lies in the angles of its
-    square minus the start square, at no less than their distance: sign-exact for the 8
-    neighbours (so a sensor beside a wall still gets a bound for rays leaving it).
+    farther than ``range_cells + 1`` are ignored (the ring never looks that far). A ray from
+    the start square touches a blocked square at ``t`` only if ``t`` times its direction lies
+    in the blocked square minus the start square (a 2 x 2 square): the entry for a bin is at
+    most the nearest point of that square within the bin's wedge of directions (see
+    :func:`_offset_table`), sign-exact for the 8 neighbours (so a sensor beside a wall still
+    gets a bound for rays leaving it).
 
     Parameters
     ----------
