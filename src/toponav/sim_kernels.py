@@ -235,7 +235,9 @@ def step_kernel(  # noqa: PLR0917
                     hi = mid
             break
         fraction = lo
-        if fraction > 0.0:
+        if not collided:
+            x, y = px, py  # the last sub-step's point: the same call with hi = 1
+        elif fraction > 0.0:
             x, y = _arc_point(x, y, theta, v, omega, fraction * dt)
     theta += omega * dt
     if theta >= math.pi or theta < -math.pi:
