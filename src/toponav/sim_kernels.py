@@ -1,4 +1,4 @@
-"""The simulator's numba step: the kernels and the layout of the buffers they read.
+"""The simulator's numba step: the kernels and the layout of the buffer they read.
 
 One :class:`toponav.simulator.Simulator` step is one call of :func:`packed_step_kernel`:
 wheel limits, the exact arc, the disc collision test (:func:`disc_is_clear`, with the
@@ -32,7 +32,7 @@ P_RES, P_OX, P_OY, P_ROWS, P_RADIUS, P_WHEEL, P_AXLE, P_WMAX, P_DT = range(9)
 P_RANGE, P_COSINC = 9, 10
 # The rest of the layout: sizes and offsets of the arrays packed into the one buffer that
 # one Python call hands to the step kernel (numba's dispatch costs ~60 ns per array
-# argument: 14 arguments were ~0.85 us of each step, 5 are ~0.25 us).
+# argument: 14 arguments were ~0.85 us of each step, 5 are ~0.3 us).
 P_COLS, P_PAD, P_COUNT, P_GEOM_RAYS, P_NORMALS = 11, 12, 13, 14, 15
 P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE = 16, 17, 18, 19, 20
 P_O_OCC, P_O_PADDED, P_O_MASKS = 21, 22, 23
@@ -260,7 +260,7 @@ def packed_step_kernel(buf, v_cmd, omega_cmd, noise_row, out):
 
     ``buf`` starts with the parameter vector, whose tail gives the sizes and the offsets of
     the float arrays (in words) and of the byte arrays (in bytes of ``buf`` viewed as
-    ``uint8``). Every array is a slice: no reshape (numba's costs ~40 ns a call).
+    ``uint8``). Every array is a slice: no reshape (tens of ns each in numba).
     """
     p = buf[:N_PARAMS]
     rows = int(p[P_ROWS])

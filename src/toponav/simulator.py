@@ -25,7 +25,7 @@ One step of ``dt_s`` (32 ms by default, Webots' basic time step) runs in a singl
 4. **Sonar.** The ring of :mod:`toponav.sonar` is cast at the new pose with noise pre-drawn from
    the simulator's generator (blocks of scans, consumed in order).
 
-This module owns the ``Simulator`` object (validation, seeding, the packing of its buffers,
+This module owns the ``Simulator`` object (validation, seeding, the packing of its buffer,
 the Python side of a step); the numba kernels and the buffer layout are in
 :mod:`toponav.sim_kernels`.
 """

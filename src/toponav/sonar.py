@@ -175,8 +175,7 @@ def ring_kernel(  # noqa: PLR0917
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
     Every array is flat (1-D), so that the simulator can hand over slices of its packed
-    buffer (numba's ``reshape`` costs ~40 ns a call, about 0.4 us a step for the dozen
-    arrays of a step):
+    buffer (a numba ``reshape`` costs tens of ns, and a step made a dozen):
 
     - ``flat``, ``masks``: :func:`ring_raster`'s ``padded`` and ``masks`` raveled (C order),
       ``stride`` = ``padded.shape[1]``, ``pad`` its border; coordinates are those of the
