@@ -169,7 +169,8 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
     return x + chord * math.cos(theta + half), y + chord * math.sin(theta + half)
 
 
-@njit(cache=True)
+# Inlined into packed_step_kernel: the call passed 15 arrays (~3-5 % of a step).
+@njit(cache=True, inline="always")
 def step_kernel(  # noqa: PLR0917
     occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
     out, ray_angles, free_table,
