@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from toponav.explore import plan_kernels as pk
 from toponav.frame import GridFrame
@@ -39,7 +38,6 @@ from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
-_EIGHT = np.ones((3, 3), dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -312,8 +310,9 @@ def fallback_targets(
     rest = frontier & ~covered
     if not rest.any() or not config_free.any():
         return []
-    labels, count = ndimage.label(rest, structure=_EIGHT)
-    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+    labels, sizes, _ = components.label(rest, eight=True)
     limit_cells = sense_radius_m / frame.resolution_m
     # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).

@@ -7,6 +7,7 @@ overheads dominate:
 - :func:`config_free_fast`: configuration space (the body footprint's dilation),
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
+- :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
 - :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
   C-space cell of each frontier cell, sight checks),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut.
@@ -14,6 +15,7 @@ overheads dominate:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 
@@ -28,6 +30,7 @@ __all__ = [
     "fallback_pick_kernel",
     "frontier_mask_kernel",
     "grid_join_kernel",
+    "mark_discs_kernel",
     "nearest_cell_kernel",
 ]
 
@@ -40,6 +43,13 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
     where the explorer computes it up to three times per decision.
     """
+    half, k = _footprint_rows(float(radius_cells))
+    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+
+
+@functools.lru_cache(maxsize=16)
+def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
+    """Half-widths of the footprint's rows (``dr = -k..k``) and ``k``; read only, cached."""
     from toponav.world.reachability import body_footprint  # noqa: PLC0415
 
     footprint = body_footprint(radius_cells)
@@ -47,7 +57,8 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
     half = (widths[rows] - 1) // 2
-    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+    half.setflags(write=False)
+    return half, k
 
 
 @njit(cache=True)
@@ -70,18 +81,16 @@ def _config_free_kernel(blocked, half, k):  # pragma: no cover
             if blocked[r, c]:
                 last = c
             hdist[r, c] = min(hdist[r, c], last - c)
-    out = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        if r < k or r >= rows - k:
-            out[r, :] = False  # the footprint reaches outside the raster
-            continue
+    # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
+    out = np.zeros((rows, cols), np.bool_)
+    for r in range(k, rows - k):
+        # Row by row of the footprint, whole raster rows at a time (branch-free, vectorised).
         for c in range(cols):
-            ok = True
-            for dr in range(-k, k + 1):
-                if hdist[r + dr, c] <= half[dr + k]:
-                    ok = False
-                    break
-            out[r, c] = ok
+            out[r, c] = hdist[r - k, c] > half[0]
+        for dr in range(1 - k, k + 1):
+            h = half[dr + k]
+            for c in range(cols):
+                out[r, c] &= hdist[r + dr, c] > h
     return out
 
 
@@ -166,6 +175,24 @@ def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: 
 
 
 @njit(cache=True)
+def mark_discs_kernel(rows, cols, r0, c0, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """Raster ``(rows, cols)`` with the cells at offsets ``(dr, dc)`` of every point set.
+
+    The discs of the goal nodes in one pass (offsets outside the raster are skipped).
+    """
+    out = np.zeros((rows, cols), np.bool_)
+    for i in range(r0.shape[0]):
+        r = r0[i]
+        c = c0[i]
+        for j in range(dr.shape[0]):
+            rr = r + dr[j]
+            cc = c + dc[j]
+            if 0 <= rr < rows and 0 <= cc < cols:
+                out[rr, cc] = True
+    return out
+
+
+@njit(cache=True)
 def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     """Frontier cells (:func:`toponav.explore.graph_nav.frontier_mask`) in one pass.
 
@@ -184,6 +211,9 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
                 for b in range(max(c - 1, 0), min(c + 2, cols)):
                     if free[a, b]:
                         near = True
+                        break
+                if near:
+                    break
             if near:
                 mask[r, c] = True
                 n += 1

@@ -15,7 +15,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy import ndimage
 
 from toponav.explore import graph_nav as gn
 from toponav.explore import plan_kernels as pk
@@ -157,13 +156,10 @@ class FrontierPlanning:
         cand = frontier & self._ignored & (self._readmits < self.params.max_readmissions)
         if not cand.any():
             return False
-        eight = np.ones((3, 3), dtype=bool)
-        regions, _ = ndimage.label(unknown, structure=eight)
-        region_cells = np.bincount(regions.ravel())
-        region_cells[0] = 0
-        pieces, _ = ndimage.label(frontier, structure=eight)
-        piece_cells = np.bincount(pieces.ravel())
-        piece_cells[0] = 0
+        from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+        regions, region_cells, _ = components.label(unknown, eight=True)
+        pieces, piece_cells, _ = components.label(frontier, eight=True)
         take = (
             cand
             & (region_cells[regions] >= self._readmit_region)
@@ -249,19 +245,19 @@ class FrontierPlanning:
             )
             if links:
                 break
-        covered = np.zeros(frame.shape, dtype=bool)
         if links:
             # Fallback targets only in the robot's part of C-space: the nearest C-space cell of
             # a frontier seen through a door is often a small island of known free space
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
             config = _reachable_part(config, graph, links, robot_xy, frame)
-        for n in goals:
-            attrs = graph.nodes[n]
-            r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
-            rr, cc = r + self._goal_dr, c + self._goal_dc
-            ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
-            covered[rr[ok], cc[ok]] = True
+        nodes = graph.nodes
+        goal_x = np.array([nodes[n]["x"] for n in goals], dtype=float)
+        goal_y = np.array([nodes[n]["y"] for n in goals], dtype=float)
+        goal_r, goal_c = frame.world_to_cell(goal_x, goal_y)
+        covered = pk.mark_discs_kernel(
+            frame.rows, frame.cols, goal_r, goal_c, self._goal_dr, self._goal_dc
+        )
         extra = {}
         targets = gn.fallback_targets(
             frontier,
@@ -299,15 +295,17 @@ class FrontierPlanning:
 
 def _reachable_part(config, graph, links, robot_xy, frame):
     """The 8-connected components of ``config`` holding the robot or a node it joins."""
-    labels, _ = ndimage.label(config, structure=np.ones((3, 3), dtype=bool))
-    keep = set()
+    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+    labels, sizes, _ = components.label(config, eight=True)
+    keep = np.zeros(len(sizes), dtype=bool)
     r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
     if 0 <= r < frame.rows and 0 <= c < frame.cols:
-        keep.add(int(labels[r, c]))
+        keep[labels[r, c]] = True
     for node, _dist in links:
         attrs = graph.nodes[node]
         r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
         if 0 <= r < frame.rows and 0 <= c < frame.cols:
-            keep.add(int(labels[r, c]))
-    keep.discard(0)
-    return np.isin(labels, list(keep)) if keep else config
+            keep[labels[r, c]] = True
+    keep[0] = False
+    return keep[labels] if keep.any() else config

@@ -21,11 +21,11 @@ from typing import Any
 import networkx as nx
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import ndimage
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology.chaining import Chains, chain_skeleton
+from toponav.topology.components import label
 from toponav.topology.pruning import (
     ChainGraph,
     path_length_cells,
@@ -116,18 +116,12 @@ def _drop_small(free: NDArray[np.bool_], min_cells: int) -> NDArray[np.bool_]:
     """Free cells of the 8-connected components with at least ``min_cells`` cells."""
     if min_cells <= 1 or not free.any():
         return free
-    labels, n = ndimage.label(free, structure=np.ones((3, 3), bool))
-    sizes = np.bincount(labels.ravel(), minlength=n + 1)
-    small = np.flatnonzero(sizes[1:] < min_cells) + 1
-    if len(small) == 0:
+    labels, sizes, _ = label(free, eight=True)
+    small = sizes < min_cells
+    small[0] = False
+    if not small.any():
         return free
-    # Small components have small bounding boxes: clear them box by box, not image-wide.
-    out = free.copy()
-    boxes = ndimage.find_objects(labels)
-    for lab in small.tolist():
-        box = boxes[lab - 1]
-        out[box] &= labels[box] != lab
-    return out
+    return free & ~small[labels]
 
 
 def build_graph(

@@ -392,27 +392,19 @@ def prune_small_loops(g: ChainGraph, blocked: NDArray[np.bool_], *, min_hole_cel
 def _hole_table(blocked: NDArray[np.bool_]) -> tuple[NDArray, NDArray, NDArray]:
     """Row, column (sorted by row) and size of one pixel of every hole of the free space.
 
-    A hole is a 4-connected blocked region that does not touch the raster's border.
+    A hole is a 4-connected blocked region that does not touch the raster's border; its pixel
+    is its first in raster order.
     """
-    from scipy import ndimage  # noqa: PLC0415
+    from toponav.topology.components import label  # noqa: PLC0415
 
-    labels, n = ndimage.label(np.pad(blocked, 1, constant_values=True))
-    labels = labels[1:-1, 1:-1]
-    if n == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    outer = 1  # the padding ring is labelled first (raster order starts on it)
-    sizes = np.bincount(labels.ravel(), minlength=n + 1)
-    boxes = ndimage.find_objects(labels)
-    reps, out_sizes = [], []
-    for lab in range(1, n + 1):
-        box = boxes[lab - 1]
-        if lab == outer or box is None:
-            continue
-        local = np.argwhere(labels[box] == lab)[0]
-        reps.append((box[0].start + local[0], box[1].start + local[1]))
-        out_sizes.append(sizes[lab])
-    rep_arr = np.array(reps, np.int64).reshape(-1, 2)
-    order = np.argsort(rep_arr[:, 0], kind="stable")
-    rep_arr = rep_arr[order]
-    return (np.ascontiguousarray(rep_arr[:, 0]), np.ascontiguousarray(rep_arr[:, 1]),
-            np.array(out_sizes, np.int64)[order])
+    _, sizes, first = label(np.pad(blocked, 1, constant_values=True), eight=False)
+    # Label 1 is the padding ring (raster order starts on it), the outside of every hole.
+    step = blocked.shape[1] + 2
+    rep_rows = first[2:] // step - 1
+    rep_cols = first[2:] % step - 1
+    order = np.argsort(rep_rows, kind="stable")
+    return (
+        np.ascontiguousarray(rep_rows[order]),
+        np.ascontiguousarray(rep_cols[order]),
+        sizes[2:][order].astype(np.int64),
+    )

@@ -1,0 +1,44 @@
+"""Connected-component labelling (toponav.topology.components) against scipy.ndimage.label."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from toponav.topology.components import label
+
+
+@pytest.mark.parametrize("eight", [True, False])
+def test_labels_equal_scipy_on_random_masks(eight):
+    rng = np.random.default_rng(7)
+    structure = np.ones((3, 3), bool) if eight else None
+    for _ in range(300):
+        shape = tuple(int(n) for n in rng.integers(1, 30, 2))
+        mask = rng.random(shape) < rng.uniform(0.05, 0.95)
+        ref, n = ndimage.label(mask, structure=structure)
+        labels, sizes, first = label(mask, eight=eight)
+        assert np.array_equal(labels, ref)
+        assert labels.dtype == np.int32
+        assert len(sizes) == n + 1
+        assert sizes[0] == 0
+        assert np.array_equal(sizes[1:], np.bincount(ref.ravel(), minlength=n + 1)[1:])
+        flat = ref.ravel()
+        assert first[0] == -1
+        for k in range(1, n + 1):
+            assert first[k] == np.flatnonzero(flat == k)[0]
+
+
+def test_empty_and_full_masks():
+    labels, sizes, first = label(np.zeros((3, 4), bool))
+    assert not labels.any()
+    assert sizes.tolist() == [0]
+    assert first.tolist() == [-1]
+    labels, sizes, first = label(np.ones((3, 4), bool), eight=False)
+    assert (labels == 1).all()
+    assert sizes.tolist() == [0, 12]
+    assert first.tolist() == [-1, 0]
+
+
+def test_diagonal_touch_joins_only_with_eight():
+    mask = np.eye(4, dtype=bool)
+    assert len(label(mask, eight=True)[1]) == 2
+    assert len(label(mask, eight=False)[1]) == 5
