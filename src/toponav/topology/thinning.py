@@ -130,19 +130,42 @@ def _code(img, flat, step):
     return c
 
 
+@njit(cache=True, inline="always")
+def _clear(img, codes, f, step):
+    """Delete pixel ``f``: clear it and its bit in the neighbour codes of its 8 neighbours.
+
+    The neighbour at bit ``k`` of ``f`` sees ``f`` at bit ``(k + 4) % 8``.
+    """
+    img[f] = 0
+    codes[f - step] &= ~np.uint8(16)
+    codes[f - step - 1] &= ~np.uint8(32)
+    codes[f - 1] &= ~np.uint8(64)
+    codes[f + step - 1] &= ~np.uint8(128)
+    codes[f + step] &= ~np.uint8(1)
+    codes[f + step + 1] &= ~np.uint8(2)
+    codes[f + 1] &= ~np.uint8(4)
+    codes[f - step + 1] &= ~np.uint8(8)
+
+
 @njit(cache=True)
 def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa: PLR0917
-    """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count."""
+    """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count.
+
+    The neighbour code of every foreground pixel is kept up to date as pixels are deleted
+    (8 bit updates per deletion), so each test reads one code instead of eight pixels.
+    """
     n = img.size
     n_fg = 0
+    codes = np.zeros(n, np.uint8)
     for f in range(n):
         if img[f]:
             n_fg += 1
+            codes[f] = _code(img, f, step)
     stamp = np.zeros(n, np.int32)
     todo = np.empty(n_fg, np.int64)
     count = 0
     for f in range(n):
-        if img[f] and nz_t[_code(img, f, step)] <= 6:
+        if img[f] and nz_t[codes[f]] <= 6:
             todo[count] = f
             count += 1
     marked = np.empty(n_fg, np.int64)
@@ -153,7 +176,7 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
         n_marked = 0
         for i in range(count):
             f = todo[i]
-            code = _code(img, f, step)
+            code = codes[f]
             nz = nz_t[code]
             if nz < 2 or nz > 6 or z0_t[code] != 1:
                 continue
@@ -161,9 +184,9 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
             p4 = (code >> 2) & 1
             p6 = (code >> 4) & 1
             p8 = (code >> 6) & 1
-            if p2 and p4 and p8 and z0_t[_code(img, f - step, step)] == 1:
+            if p2 and p4 and p8 and z0_t[codes[f - step]] == 1:
                 continue
-            if p2 and p4 and p6 and z0_t[_code(img, f - 1, step)] == 1:
+            if p2 and p4 and p6 and z0_t[codes[f - 1]] == 1:
                 continue
             marked[n_marked] = f
             n_marked += 1
@@ -173,9 +196,9 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
         n_deleted = 0
         for i in range(n_marked):
             f = marked[i]
-            if guarded and not guard_t[_code(img, f, step)]:
+            if guarded and not guard_t[codes[f]]:
                 continue
-            img[f] = 0
+            _clear(img, codes, f, step)
             marked[n_deleted] = f
             n_deleted += 1
         # Next pass: the pixels whose test reads a deleted pixel. P reads its 3 x 3 window
