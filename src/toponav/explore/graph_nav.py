@@ -76,23 +76,37 @@ def as_simple_graph(graph: nx.Graph) -> nx.Graph:
         graph = graph.graph
     simple = nx.Graph()
     simple.add_nodes_from(graph.nodes(data=True))
+    if not graph.is_multigraph():
+        # Each pair once: the edges in the order the loop below would add them, in one call.
+        simple.add_edges_from(
+            (u, v, {"length_m": float(_edge_length(graph, u, v, stored))})
+            for u, v, stored in graph.edges(data="length_m")
+            if u != v
+        )
+        return simple
     for u, v, stored in graph.edges(data="length_m"):
         if u == v:
             continue
-        length = stored
-        if length is None:
-            a, b = graph.nodes[u], graph.nodes[v]
-            length = math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+        length = _edge_length(graph, u, v, stored)
         old = simple.get_edge_data(u, v)
         if old is None or length < old["length_m"]:
             simple.add_edge(u, v, length_m=float(length))
     return simple
 
 
+def _edge_length(graph: nx.Graph, u: object, v: object, stored: float | None) -> float:
+    """The stored ``length_m``, else the straight distance between the two nodes."""
+    if stored is not None:
+        return stored
+    a, b = graph.nodes[u], graph.nodes[v]
+    return math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+
+
 def node_arrays(graph: nx.Graph) -> tuple[list, NDArray[np.float64]]:
     """Node ids in graph order and their world positions, shape ``(N, 2)``."""
-    ids = list(graph.nodes)
-    xy = np.array([(graph.nodes[n]["x"], graph.nodes[n]["y"]) for n in ids], dtype=float)
+    data = list(graph.nodes(data=True))
+    ids = [n for n, _ in data]
+    xy = np.array([(a["x"], a["y"]) for _, a in data], dtype=float)
     return ids, xy.reshape(-1, 2)
 
 
@@ -169,6 +183,7 @@ def goal_node_scores(
     *,
     radius_m: float,
     min_cells: int,
+    nodes: tuple[list, NDArray[np.float64]] | None = None,
 ) -> dict:
     """Goal nodes and their frontier counts: nodes with ``>= min_cells`` frontier cells nearby.
 
@@ -184,13 +199,15 @@ def goal_node_scores(
         Disc radius around a node (the sensing radius: sonar range + body radius).
     min_cells : int
         Fewest frontier cells that make a node worth visiting.
+    nodes : tuple, optional
+        :func:`node_arrays` of ``graph`` when the caller has them already.
 
     Returns
     -------
     dict
         ``{node: frontier cell count}`` for the goal nodes only.
     """
-    ids, xy = node_arrays(graph)
+    ids, xy = node_arrays(graph) if nodes is None else nodes
     counts = count_in_discs(frontier, frame, xy, radius_m)
     return {n: int(k) for n, k in zip(ids, counts.tolist(), strict=True) if k >= min_cells}
 

@@ -229,7 +229,12 @@ class FrontierPlanning:
         frame = grid.frame
         ids, xy = gn.node_arrays(graph)
         goals = gn.goal_node_scores(
-            graph, frontier, frame, radius_m=self._goal_radius_m, min_cells=p.min_goal_cells
+            graph,
+            frontier,
+            frame,
+            radius_m=self._goal_radius_m,
+            min_cells=p.min_goal_cells,
+            nodes=(ids, xy),
         )
         robot_xy = (obs.pose.x_m, obs.pose.y_m)
         # Join the robot through known free space first; a robot pressed against a wall
@@ -308,4 +313,4 @@ def _reachable_part(config, graph, links, robot_xy, frame):
         if 0 <= r < frame.rows and 0 <= c < frame.cols:
             keep[labels[r, c]] = True
     keep[0] = False
-    return keep[labels] if keep.any() else config
+    return components.select_kernel(labels, keep) if keep.any() else config

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["label", "label_kernel"]
+__all__ = ["label", "label_kernel", "select_kernel"]
 
 
 @njit(cache=True)
@@ -95,6 +95,17 @@ def label_kernel(mask, eight):  # pragma: no cover
         for c in range(run_c0[i], run_c1[i]):
             labels[r, c] = k
     return labels, sizes[: n + 1].copy(), first[: n + 1].copy()
+
+
+@njit(cache=True)
+def select_kernel(labels, keep):  # pragma: no cover
+    """``keep[labels]`` (a boolean raster of the cells whose label is kept), in one pass."""
+    rows, cols = labels.shape
+    out = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            out[r, c] = keep[labels[r, c]]
+    return out
 
 
 def label(

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology.chaining import Chains, chain_skeleton
-from toponav.topology.components import label
+from toponav.topology.components import label, select_kernel
 from toponav.topology.pruning import (
     ChainGraph,
     path_length_cells,
@@ -117,11 +117,11 @@ def _drop_small(free: NDArray[np.bool_], min_cells: int) -> NDArray[np.bool_]:
     if min_cells <= 1 or not free.any():
         return free
     labels, sizes, _ = label(free, eight=True)
-    small = sizes < min_cells
-    small[0] = False
-    if not small.any():
+    keep = sizes >= min_cells
+    if keep[1:].all():
         return free
-    return free & ~small[labels]
+    keep[0] = False
+    return select_kernel(labels, keep)
 
 
 def build_graph(
