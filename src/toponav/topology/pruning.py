@@ -123,26 +123,37 @@ class ChainGraph:
         g = cls(node_rc=rc, node_ring=ring)
         for i in rc:
             g.incident[i] = []
-        for a, b, raw in zip(chains.src.tolist(), chains.dst.tolist(), chains.paths, strict=True):
-            # Route the chain's ends through their junction clusters to the node pixels.
-            r0, c0 = int(raw[0, 0]), int(raw[0, 1])
-            r1, c1 = int(raw[-1, 0]), int(raw[-1, 1])
+        paths = chains.paths
+        if not paths:
+            return g
+        # The end pixels of every chain as Python ints, in two array operations.
+        lengths = np.array([len(p) for p in paths], np.int64)
+        last = np.cumsum(lengths) - 1
+        allp = np.concatenate(paths)
+        heads = allp[last - lengths + 1].tolist()
+        tails = allp[last].tolist()
+        for a, b, raw, head_rc, tail_rc in zip(
+            chains.src.tolist(), chains.dst.tolist(), paths, heads, tails, strict=True
+        ):
+            # Route the chain's ends through their junction clusters to the node pixels
+            # (the routes end at the nodes' own pixels, so the path is anchored).
             path = raw
-            if (r0, c0) != rc[a] or (r1, c1) != rc[b]:
-                head = chains.route_to_node(r0, c0)
-                tail = chains.route_to_node(r1, c1)
+            if tuple(head_rc) != rc[a] or tuple(tail_rc) != rc[b]:
+                head = chains.route_to_node(*head_rc)
+                tail = chains.route_to_node(*tail_rc)
                 path = np.concatenate([head[::-1], raw[1:-1], tail])
-            g.add_edge(a, b, path)
+            g.add_edge(a, b, path, anchored=True)
         return g
 
-    def add_edge(self, a: int, b: int, path: NDArray[np.int64]) -> None:
-        """Add a chain, anchoring its ends at the node pixels."""
-        ra = self.node_rc[a]
-        rb = self.node_rc[b]
-        if (int(path[0, 0]), int(path[0, 1])) != ra:
-            path = np.concatenate([np.array([ra], np.int64), path])
-        if (int(path[-1, 0]), int(path[-1, 1])) != rb:
-            path = np.concatenate([path, np.array([rb], np.int64)])
+    def add_edge(self, a: int, b: int, path: NDArray[np.int64], *, anchored: bool = False) -> None:
+        """Add a chain, anchoring its ends at the node pixels (``anchored``: they are)."""
+        if not anchored:
+            ra = self.node_rc[a]
+            rb = self.node_rc[b]
+            if (int(path[0, 0]), int(path[0, 1])) != ra:
+                path = np.concatenate([np.array([ra], np.int64), path])
+            if (int(path[-1, 0]), int(path[-1, 1])) != rb:
+                path = np.concatenate([path, np.array([rb], np.int64)])
         eid = self.next_id
         self.next_id += 1
         self.edges[eid] = [a, b, path]
