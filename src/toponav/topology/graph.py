@@ -28,7 +28,7 @@ from toponav.topology.chaining import Chains, chain_skeleton
 from toponav.topology.components import label, select_kernel
 from toponav.topology.pruning import (
     ChainGraph,
-    path_length_cells,
+    path_lengths_cells,
     prune_small_loops,
     prune_spurs,
     prune_unknown,
@@ -266,32 +266,46 @@ def _assemble(  # noqa: PLR0917
     limit_cells: float,
     method: str,
 ) -> nx.Graph:
-    """The simple networkx graph from pruned chains and their split vertices."""
-    g = nx.Graph()
+    """The simple networkx graph from pruned chains and their split vertices.
+
+    Nodes and edges are collected first and added to the graph in one call each, in the
+    order they were made (the graph's node and adjacency order), with the chain lengths of
+    all edges from one kernel call.
+    """
     res = frame.resolution_m
+    nodes: list[tuple[int, dict]] = []
+    pieces: list[tuple[int, int, NDArray[np.int64]]] = []
+    linked: set[tuple[int, int]] = set()
     ids: dict[int, int] = {}
     for n in sorted(cg.node_rc):
         deg = cg.degree(n)
         kind = "end" if deg <= 1 else ("junction" if deg >= 3 else "split")
         ids[n] = len(ids)
-        _add_node(g, ids[n], cg.node_rc[n], kind, frame)
+        nodes.append(_node(ids[n], cg.node_rc[n], kind, frame))
+
+    def new_split(rc: NDArray[np.int64]) -> int:
+        n = len(nodes)
+        nodes.append(_node(n, tuple(rc), "split", frame))
+        return n
 
     def add_piece(u: int, v: int, piece: NDArray[np.int64]) -> None:
-        if u != v and not g.has_edge(u, v):
-            _add_edge(g, u, v, piece, res)
+        pair = (u, v) if u < v else (v, u)
+        if u != v and pair not in linked:
+            linked.add(pair)
+            pieces.append((u, v, piece))
             return
         # A self-loop or a second chain between the same nodes: keep it by splitting it at
         # its farthest pixel (a new ``split`` node), each half verified again.
         k = max_deviation_index(piece)
         if k < 0:
             return  # no pixel to split at: the existing straight edge already covers it
-        w = _new_split(g, piece[k], frame)
+        w = new_split(piece[k])
         for a, b, part in ((u, w, piece[: k + 1]), (w, v, piece[k:])):
             cuts = split_paths([part], blocked, limit_cells=limit_cells, method=method)[0]
             add_polyline(a, b, part, cuts)
 
     def add_polyline(a: int, b: int, path: NDArray[np.int64], cuts: NDArray[np.int64]) -> None:
-        chain_nodes = [a] + [_new_split(g, path[i], frame) for i in cuts[1:-1].tolist()] + [b]
+        chain_nodes = [a] + [new_split(path[i]) for i in cuts[1:-1].tolist()] + [b]
         bounds = cuts.tolist()
         for j in range(len(bounds) - 1):
             add_piece(chain_nodes[j], chain_nodes[j + 1], path[bounds[j] : bounds[j + 1] + 1])
@@ -299,33 +313,29 @@ def _assemble(  # noqa: PLR0917
     for e, cuts in zip(eids, vertices, strict=True):
         a, b, path = cg.edges[e]
         add_polyline(ids[a], ids[b], path, cuts)
+    # Each edge's path runs from the smaller node id to the other.
+    paths = [
+        np.ascontiguousarray(piece if u < v else piece[::-1], dtype=np.int64)
+        for u, v, piece in pieces
+    ]
+    chain_cells = path_lengths_cells(paths)
+    g = nx.Graph()
+    g.add_nodes_from(nodes)
+    edges = []
+    for (u, v, _), path, chain in zip(pieces, paths, chain_cells, strict=True):
+        path.setflags(write=False)
+        dr = int(path[-1, 0] - path[0, 0])
+        dc = int(path[-1, 1] - path[0, 1])
+        attrs = {"path": path, "length_m": math.hypot(dr, dc) * res, "chain_length_m": chain * res}
+        edges.append((u, v, attrs))
+    g.add_edges_from(edges)
     return g
 
 
-def _new_split(g: nx.Graph, rc: NDArray[np.int64], frame: GridFrame) -> int:
-    n = len(g)
-    _add_node(g, n, tuple(rc), "split", frame)
-    return n
-
-
-def _add_node(g: nx.Graph, n: int, rc: tuple, kind: str, frame: GridFrame) -> None:
+def _node(n: int, rc: tuple, kind: str, frame: GridFrame) -> tuple[int, dict]:
     # Same as frame.cell_to_world, without its array overhead (called once per node).
     r, c = int(rc[0]), int(rc[1])
     res = frame.resolution_m
     x = frame.origin_xy_m[0] + (c + 0.5) * res
     y = frame.origin_xy_m[1] + (frame.rows - r - 0.5) * res
-    g.add_node(n, x=x, y=y, row=r, col=c, kind=kind)
-
-
-def _add_edge(g: nx.Graph, u: int, v: int, piece: NDArray[np.int64], res: float) -> None:
-    path = np.ascontiguousarray(piece if u < v else piece[::-1], dtype=np.int64)
-    path.setflags(write=False)
-    dr = int(path[-1, 0] - path[0, 0])
-    dc = int(path[-1, 1] - path[0, 1])
-    g.add_edge(
-        u,
-        v,
-        path=path,
-        length_m=math.hypot(dr, dc) * res,
-        chain_length_m=path_length_cells(path) * res,
-    )
+    return n, {"x": x, "y": y, "row": r, "col": c, "kind": kind}

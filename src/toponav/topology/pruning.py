@@ -49,9 +49,27 @@ def _length_kernel(path):
     return total
 
 
+@njit(cache=True)
+def _lengths_kernel(allp, offsets):
+    out = np.empty(offsets.size - 1, np.float64)
+    for i in range(offsets.size - 1):
+        out[i] = _length_kernel(allp[offsets[i] : offsets[i + 1]])
+    return out
+
+
 def path_length_cells(path: NDArray[np.int64]) -> float:
     """Length of a pixel path in cells (steps of 1 or sqrt(2) between successive pixels)."""
     return float(_length_kernel(np.asarray(path, dtype=np.int64)))
+
+
+def path_lengths_cells(paths: list[NDArray[np.int64]]) -> list[float]:
+    """:func:`path_length_cells` of each path (the same floats), in one kernel call."""
+    if not paths:
+        return []
+    offsets = np.zeros(len(paths) + 1, np.int64)
+    np.cumsum([len(p) for p in paths], out=offsets[1:])
+    allp = np.concatenate(paths).astype(np.int64, copy=False).reshape(-1, 2)
+    return _lengths_kernel(allp, offsets).tolist()
 
 
 @njit(cache=True)
@@ -243,10 +261,11 @@ def prune_spurs(
         # How far the junction's disc reaches beyond the tip's: a spur no longer than
         # ``ratio`` times that only runs into a corner or a bump the disc already explains.
         reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0)
+        lengths = path_lengths_cells([path for _, _, _, path in spurs])
         cut = [
             (eid, tip)
-            for (eid, tip, _, path), r in zip(spurs, reach, strict=True)
-            if path_length_cells(path) <= max(prune_length_cells, spur_clearance_ratio * r)
+            for (eid, tip, _, _), r, length in zip(spurs, reach, lengths, strict=True)
+            if length <= max(prune_length_cells, spur_clearance_ratio * r)
         ]
         if not cut:
             break
