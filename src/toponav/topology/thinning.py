@@ -147,12 +147,30 @@ def _clear(img, codes, f, step):
     codes[f - step + 1] &= ~np.uint8(8)
 
 
+@njit(cache=True, inline="always")
+def _marks(codes, f, step, nz_t, z0_t):
+    """The published rule (the paper's four conditions) on pixel ``f``'s current codes."""
+    code = codes[f]
+    nz = nz_t[code]
+    if nz < 2 or nz > 6 or z0_t[code] != 1:
+        return False
+    p2 = code & 1
+    p4 = (code >> 2) & 1
+    p6 = (code >> 4) & 1
+    p8 = (code >> 6) & 1
+    if p2 and p4 and p8 and z0_t[codes[f - step]] == 1:
+        return False
+    return not (p2 and p4 and p6 and z0_t[codes[f - 1]] == 1)
+
+
 @njit(cache=True)
 def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa: PLR0917
     """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count.
 
     The neighbour code of every foreground pixel is kept up to date as pixels are deleted
     (8 bit updates per deletion), so each test reads one code instead of eight pixels.
+    The image only changes in the deletion step, so the marks of the next pass are taken
+    right after it, in the order the pixels to test are found.
     """
     n = img.size
     n_fg = 0
@@ -162,34 +180,20 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
             n_fg += 1
             codes[f] = _code(img, f, step)
     stamp = np.zeros(n, np.int32)
-    todo = np.empty(n_fg, np.int64)
+    marked = np.empty(n_fg, np.int64)
+    deleted = np.empty(n_fg, np.int64)
+    # The first pass tests every foreground pixel with NZ <= 6, in raster order.
     count = 0
+    n_marked = 0
     for f in range(n):
         if img[f] and nz_t[codes[f]] <= 6:
-            todo[count] = f
             count += 1
-    marked = np.empty(n_fg, np.int64)
+            if _marks(codes, f, step, nz_t, z0_t):
+                marked[n_marked] = f
+                n_marked += 1
     passes = 0
     while count > 0:
         passes += 1
-        # Parallel marking: every test reads the image as it was at the start of the pass.
-        n_marked = 0
-        for i in range(count):
-            f = todo[i]
-            code = codes[f]
-            nz = nz_t[code]
-            if nz < 2 or nz > 6 or z0_t[code] != 1:
-                continue
-            p2 = code & 1
-            p4 = (code >> 2) & 1
-            p6 = (code >> 4) & 1
-            p8 = (code >> 6) & 1
-            if p2 and p4 and p8 and z0_t[codes[f - step]] == 1:
-                continue
-            if p2 and p4 and p6 and z0_t[codes[f - 1]] == 1:
-                continue
-            marked[n_marked] = f
-            n_marked += 1
         if n_marked == 0:
             break
         # Deletion; the guard keeps only pixels still simple in the current image.
@@ -199,14 +203,17 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
             if guarded and not guard_t[codes[f]]:
                 continue
             _clear(img, codes, f, step)
-            marked[n_deleted] = f
+            deleted[n_deleted] = f
             n_deleted += 1
         # Next pass: the pixels whose test reads a deleted pixel. P reads its 3 x 3 window
         # and those of P2 (north) and P4 (west), so a deletion at D affects P in
         # D + {rows -1..1, cols -1..2} union D + {rows -1..2, cols -1..1} (15 pixels).
+        # Parallel marking: the image does not change until the next deletion step, so
+        # each pixel found is tested at once (reading the image as the next pass starts).
         count = 0
+        n_marked = 0
         for i in range(n_deleted):
-            f = marked[i]
+            f = deleted[i]
             for dr in range(-1, 3):
                 base = f + dr * step
                 for dc in range(-1, 3):
@@ -215,8 +222,10 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
                     g = base + dc
                     if img[g] and stamp[g] != passes:
                         stamp[g] = passes
-                        todo[count] = g
                         count += 1
+                        if _marks(codes, g, step, nz_t, z0_t):
+                            marked[n_marked] = g
+                            n_marked += 1
     if guarded:
         _irreducible(img, step, removable_t)
     return passes
