@@ -200,23 +200,26 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     ``min_piece`` cells (each piece flooded once from its first cell in raster order).
     """
     rows, cols = free.shape
+    # Free cells grown by one column each way, then the rows above and below: the 3 x 3
+    # test of every cell in branch-free passes.
+    wide = np.zeros((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            wide[r, c] = free[r, c]
+        for c in range(1, cols):
+            wide[r, c] |= free[r, c - 1]
+        for c in range(cols - 1):
+            wide[r, c] |= free[r, c + 1]
     mask = np.zeros((rows, cols), np.bool_)
     n = 0
     for r in range(rows):
+        up = max(r - 1, 0)
+        down = min(r + 1, rows - 1)
         for c in range(cols):
-            if not unknown[r, c] or ignored[r, c]:
-                continue
-            near = False
-            for a in range(max(r - 1, 0), min(r + 2, rows)):
-                for b in range(max(c - 1, 0), min(c + 2, cols)):
-                    if free[a, b]:
-                        near = True
-                        break
-                if near:
-                    break
-            if near:
-                mask[r, c] = True
-                n += 1
+            near = wide[up, c] | wide[r, c] | wide[down, c]
+            on = unknown[r, c] & ~ignored[r, c] & near
+            mask[r, c] = on
+            n += on
     if min_piece <= 1 or n == 0:
         return mask
     seen = np.zeros((rows, cols), np.bool_)
@@ -321,6 +324,20 @@ def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
     return node_at[goal // cols, goal - (goal // cols) * cols] - 1, corners[:m]
 
 
+@njit(cache=True, inline="always")
+def _square_count(table, r, c, k):  # pragma: no cover
+    """Cells of the summed-area ``table`` in the square of half-side ``k`` around ``(r, c)``."""
+    rows = table.shape[0] - 1
+    cols = table.shape[1] - 1
+    top = min(max(r - k, 0), rows)
+    bottom = min(max(r + k + 1, 0), rows)
+    left = min(max(c - k, 0), cols)
+    right = min(max(c + k + 1, 0), cols)
+    if top >= bottom or left >= right:
+        return 0
+    return table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+
+
 @njit(cache=True)
 def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
@@ -338,11 +355,32 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     out_d = np.full(nq, np.inf)
     out_r = np.full(nq, -1, np.int64)
     out_c = np.full(nq, -1, np.int64)
+    # A summed-area table finds the first ring holding a cell (the smallest square around
+    # the query with one, by bisection): the rings inside it are empty and are skipped.
+    table = np.zeros((rows + 1, cols + 1), np.int64)
+    for r in range(rows):
+        run = 0
+        for c in range(cols):
+            run += mask[r, c]
+            table[r + 1, c + 1] = table[r, c + 1] + run
     for q in range(nq):
         r0 = rows_q[q]
         c0 = cols_q[q]
+        # Chebyshev distance to the farthest raster cell: no ring beyond it holds a cell.
+        far = max(abs(r0), abs(rows - 1 - r0), abs(c0), abs(cols - 1 - c0))
+        k_max = far if limit >= far else math.floor(limit)
+        if k_max < 0 or _square_count(table, r0, c0, k_max) == 0:
+            continue  # no cell within Chebyshev distance ``limit``
+        lo = 0
+        hi = k_max
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if _square_count(table, r0, c0, mid) > 0:
+                hi = mid
+            else:
+                lo = mid + 1
         best2 = np.inf
-        k = 0
+        k = lo
         while k <= limit and k * k <= best2:
             for dr in range(-k, k + 1):
                 r = r0 + dr
