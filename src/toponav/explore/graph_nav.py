@@ -23,6 +23,7 @@ The paper's navigation step, as plain functions on arrays and networkx graphs:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -153,6 +154,15 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
     return dr[inside], dc[inside]
 
 
+@functools.lru_cache(maxsize=16)
+def _disc_offsets_read_only(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`disc_offsets`, computed once per radius (read-only arrays)."""
+    dr, dc = disc_offsets(radius_cells)
+    dr.setflags(write=False)
+    dc.setflags(write=False)
+    return dr, dc
+
+
 def count_in_discs(
     mask: NDArray[np.bool_], frame: GridFrame, xy_m: NDArray[np.float64], radius_m: float
 ) -> NDArray[np.int64]:
@@ -164,7 +174,7 @@ def count_in_discs(
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
-    dr, dc = disc_offsets(radius_m / frame.resolution_m)
+    dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
     return pk.count_in_discs_kernel(
         np.ascontiguousarray(mask, dtype=np.bool_),

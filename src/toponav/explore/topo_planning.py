@@ -304,12 +304,10 @@ def _reachable_part(config, graph, links, robot_xy, frame):
 
     labels, sizes, _ = components.label(config, eight=True)
     keep = np.zeros(len(sizes), dtype=bool)
-    r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
-    if 0 <= r < frame.rows and 0 <= c < frame.cols:
-        keep[labels[r, c]] = True
-    for node, _dist in links:
-        attrs = graph.nodes[node]
-        r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
+    nodes = graph.nodes
+    xs = np.array([robot_xy[0]] + [nodes[node]["x"] for node, _dist in links], dtype=float)
+    ys = np.array([robot_xy[1]] + [nodes[node]["y"] for node, _dist in links], dtype=float)
+    for r, c in zip(*(a.tolist() for a in frame.world_to_cell(xs, ys)), strict=True):
         if 0 <= r < frame.rows and 0 <= c < frame.cols:
             keep[labels[r, c]] = True
     keep[0] = False

@@ -179,7 +179,11 @@ def split_paths(
         float(limit_cells),
         method == "wall-danielsson",
     )
-    return [np.flatnonzero(flags[offsets[i] : offsets[i + 1]]) for i in range(len(paths))]
+    # One search for all the flags, cut per chain and made relative to its first pixel.
+    idx = np.flatnonzero(flags)
+    bounds = np.searchsorted(idx, offsets).tolist()
+    starts = offsets.tolist()
+    return [idx[bounds[i] : bounds[i + 1]] - starts[i] for i in range(len(paths))]
 
 
 def max_deviation_index(path: NDArray[np.int64]) -> int:
