@@ -200,6 +200,24 @@ def test_simple_graph_keeps_the_shorter_parallel_chain_and_drops_loops():
     assert simple.edges[0, 1]["length_m"] == pytest.approx(1.2)
 
 
+def test_simple_graph_of_a_simple_graph_keeps_the_edge_order():
+    rng = np.random.default_rng(5)
+    g = nx.Graph()
+    for n in rng.permutation(12).tolist():
+        g.add_node(n, x=float(n), y=0.0)
+    for u, v in rng.integers(0, 12, (30, 2)).tolist():
+        g.add_edge(u, v, length_m=abs(u - v) + 0.5)
+    simple = gn.as_simple_graph(g)
+    want = nx.Graph()
+    want.add_nodes_from(g.nodes(data=True))
+    for u, v, length in g.edges(data="length_m"):
+        if u != v:
+            want.add_edge(u, v, length_m=length)
+    assert list(simple.nodes(data=True)) == list(want.nodes(data=True))
+    got = [list(simple.adj[n].items()) for n in simple]
+    assert got == [list(want.adj[n].items()) for n in want]
+
+
 def test_goal_nodes_need_enough_frontier_nearby():
     g = _graph({0: (0.55, 0.55), 1: (2.55, 1.55)}, [(0, 1)])
     frontier = np.zeros(FRAME.shape, dtype=bool)

@@ -129,3 +129,19 @@ def test_grid_join_reaches_the_nearest_node_around_a_wall():
     pulled = sum(math.dist(a, b) for a, b in itertools.pairwise(corners.tolist()))
     assert pulled <= grid_len + 1e-9
     assert pulled > 6.0  # it had to go round the wall
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.0, 6.0))
+def test_mark_discs_matches_brute_force(seed, radius_cells):
+    rng = np.random.default_rng(seed)
+    rows, cols = (int(n) for n in rng.integers(1, 30, 2))
+    r0 = rng.integers(-3, rows + 3, 6).astype(np.int64)
+    c0 = rng.integers(-3, cols + 3, 6).astype(np.int64)
+    dr, dc = gn.disc_offsets(radius_cells)
+    want = np.zeros((rows, cols), bool)
+    for r, c in zip(r0.tolist(), c0.tolist(), strict=True):
+        for a, b in zip((r + dr).tolist(), (c + dc).tolist(), strict=True):
+            if 0 <= a < rows and 0 <= b < cols:
+                want[a, b] = True
+    assert np.array_equal(pk.mark_discs_kernel(rows, cols, r0, c0, dr, dc), want)

@@ -17,6 +17,7 @@ from toponav.topology.pruning import (
     ChainGraph,
     clearance_cells,
     path_length_cells,
+    path_lengths_cells,
     prune_spurs,
     prune_unknown,
 )
@@ -27,6 +28,13 @@ FRAME_RES = 0.1
 def test_path_length_counts_diagonals_as_sqrt2():
     assert path_length_cells(np.array([[0, 0]])) == 0.0
     assert np.isclose(path_length_cells(np.array([[0, 0], [0, 1], [1, 2], [2, 3]])), 1 + 2 * 2**0.5)
+
+
+def test_path_lengths_are_the_single_path_floats():
+    rng = np.random.default_rng(3)
+    paths = [np.cumsum(rng.integers(-1, 2, (int(k), 2)), axis=0) for k in rng.integers(1, 80, 50)]
+    assert path_lengths_cells(paths) == [path_length_cells(p) for p in paths]
+    assert path_lengths_cells([]) == []
 
 
 def test_clearance_is_exact_euclidean():
