@@ -201,3 +201,19 @@ def test_random_skeletons_every_pixel_in_exactly_one_chain_or_node(free):
 def test_raw_thick_input_is_also_partitioned(mask):
     c = chain_skeleton(mask)
     assert_partition(c, mask)
+
+
+def test_anchored_paths_are_the_chains_routed_to_their_node_pixels():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        skeleton = rng.random(tuple(int(n) for n in rng.integers(3, 30, 2))) < 0.6
+        chains = chain_skeleton(skeleton)  # thick input: large junction clusters
+        assert len(chains.anchored_paths) == chains.n_chains
+        for a, b, raw, path in zip(
+            chains.src, chains.dst, chains.paths, chains.anchored_paths, strict=True
+        ):
+            head = chains.route_to_node(*raw[0].tolist())
+            tail = chains.route_to_node(*raw[-1].tolist())
+            assert np.array_equal(path, np.concatenate([head[::-1], raw[1:-1], tail]))
+            assert path[0].tolist() == chains.node_rc[a].tolist()
+            assert path[-1].tolist() == chains.node_rc[b].tolist()

@@ -225,8 +225,47 @@ def _chain_kernel(img, step):
         n_chains += 1
         chain_off[n_chains] = used
         n_nodes += 1
+    # Each chain continued through the junction clusters at its ends to the node pixels
+    # (the route of a cluster pixel follows ``parent`` to the representative).
+    n_routed = 0
+    for c in range(n_chains):
+        for end in (chain_pix[chain_off[c]], chain_pix[chain_off[c + 1] - 1]):
+            g = end
+            while parent[g] >= 0 and parent[g] != g:
+                g = parent[g]
+                n_routed += 1
+    routed_pix = np.empty(used + n_routed, np.int64)
+    routed_off = np.zeros(n_chains + 1, np.int64)
+    k = 0
+    for c in range(n_chains):
+        s = chain_off[c]
+        e = chain_off[c + 1] - 1
+        # The route from the first pixel, reversed: representative first.
+        m = 1
+        g = chain_pix[s]
+        while parent[g] >= 0 and parent[g] != g:
+            g = parent[g]
+            m += 1
+        g = chain_pix[s]
+        for j in range(m - 1, -1, -1):
+            routed_pix[k + j] = g
+            g = parent[g]
+        k += m
+        for j in range(s + 1, e):
+            routed_pix[k] = chain_pix[j]
+            k += 1
+        g = chain_pix[e]
+        routed_pix[k] = g
+        k += 1
+        while parent[g] >= 0 and parent[g] != g:
+            g = parent[g]
+            routed_pix[k] = g
+            k += 1
+        routed_off[c + 1] = k
     return (
         node_of,
+        routed_pix[:k].copy(),
+        routed_off,
         route_from[:n_route].copy(),
         route_to[:n_route].copy(),
         node_rep[:n_nodes].copy(),
@@ -258,6 +297,9 @@ class Chains:
     paths : tuple of ndarray, each shape (K, 2)
         ``[row, col]`` pixels of each chain from a pixel of ``src`` to a pixel of ``dst``;
         the interior pixels are the chain's own.
+    anchored_paths : tuple of ndarray, optional
+        Each path continued through the junction clusters at its ends to the node pixels
+        (``node_rc``), as :meth:`route_to_node` routes them; ``None``: not computed.
     """
 
     node_rc: NDArray[np.int64]
@@ -267,6 +309,7 @@ class Chains:
     src: NDArray[np.int64]
     dst: NDArray[np.int64]
     paths: tuple[NDArray[np.int64], ...]
+    anchored_paths: tuple[NDArray[np.int64], ...] | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -318,13 +361,16 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
     padded = np.zeros((rows + 2, cols + 2), np.uint8)
     padded[1:-1, 1:-1] = arr
     step = cols + 2
-    node_of, r_from, r_to, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(
+    node_of, apix, aoff, r_from, r_to, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(
         padded.reshape(-1), step
     )
     node_rc = np.stack([rep // step - 1, rep % step - 1], axis=1).astype(np.int64)
     rc = np.stack([cpix // step - 1, cpix % step - 1], axis=1).astype(np.int64)
     bounds = coff.tolist()
     paths = tuple(rc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
+    arc = np.stack([apix // step - 1, apix % step - 1], axis=1).astype(np.int64)
+    bounds = aoff.tolist()
+    anchored = tuple(arc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
     label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
     a = np.stack([r_from // step - 1, r_from % step - 1], 1).tolist()
     b = np.stack([r_to // step - 1, r_to % step - 1], 1).tolist()
@@ -337,4 +383,5 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         src=csrc.astype(np.int64),
         dst=cdst.astype(np.int64),
         paths=paths,
+        anchored_paths=anchored,
     )

@@ -141,24 +141,22 @@ class ChainGraph:
         g = cls(node_rc=rc, node_ring=ring)
         for i in rc:
             g.incident[i] = []
-        paths = chains.paths
-        if not paths:
+        if chains.anchored_paths is not None:
+            # Routed by the chaining kernel already.
+            for a, b, path in zip(
+                chains.src.tolist(), chains.dst.tolist(), chains.anchored_paths, strict=True
+            ):
+                g.add_edge(a, b, path, anchored=True)
             return g
-        # The end pixels of every chain as Python ints, in two array operations.
-        lengths = np.array([len(p) for p in paths], np.int64)
-        last = np.cumsum(lengths) - 1
-        allp = np.concatenate(paths)
-        heads = allp[last - lengths + 1].tolist()
-        tails = allp[last].tolist()
-        for a, b, raw, head_rc, tail_rc in zip(
-            chains.src.tolist(), chains.dst.tolist(), paths, heads, tails, strict=True
-        ):
+        for a, b, raw in zip(chains.src.tolist(), chains.dst.tolist(), chains.paths, strict=True):
             # Route the chain's ends through their junction clusters to the node pixels
             # (the routes end at the nodes' own pixels, so the path is anchored).
+            r0, c0 = int(raw[0, 0]), int(raw[0, 1])
+            r1, c1 = int(raw[-1, 0]), int(raw[-1, 1])
             path = raw
-            if tuple(head_rc) != rc[a] or tuple(tail_rc) != rc[b]:
-                head = chains.route_to_node(*head_rc)
-                tail = chains.route_to_node(*tail_rc)
+            if (r0, c0) != rc[a] or (r1, c1) != rc[b]:
+                head = chains.route_to_node(r0, c0)
+                tail = chains.route_to_node(r1, c1)
                 path = np.concatenate([head[::-1], raw[1:-1], tail])
             g.add_edge(a, b, path, anchored=True)
         return g
