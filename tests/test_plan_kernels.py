@@ -145,3 +145,11 @@ def test_mark_discs_matches_brute_force(seed, radius_cells):
             if 0 <= a < rows and 0 <= b < cols:
                 want[a, b] = True
     assert np.array_equal(pk.mark_discs_kernel(rows, cols, r0, c0, dr, dc), want)
+
+
+def test_config_free_radii_equal_one_radius_at_a_time():
+    rng = np.random.default_rng(8)
+    blocked = rng.random((40, 50)) < 0.05
+    radii = (0.0, 2.85, 3.15, 4.5)
+    for got, radius in zip(pk.config_free_radii(blocked, radii), radii, strict=True):
+        assert np.array_equal(got, pk.config_free_fast(blocked, radius))

@@ -26,6 +26,7 @@ from toponav.raycast import segment_is_clear
 
 __all__ = [
     "config_free_fast",
+    "config_free_radii",
     "count_in_discs_kernel",
     "fallback_pick_kernel",
     "frontier_mask_kernel",
@@ -43,8 +44,20 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
     where the explorer computes it up to three times per decision.
     """
-    half, k = _footprint_rows(float(radius_cells))
-    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+    return config_free_radii(blocked, (radius_cells,))[0]
+
+
+def config_free_radii(blocked: np.ndarray, radii_cells: tuple[float, ...]) -> list[np.ndarray]:
+    """:func:`config_free_fast` of one ``blocked`` raster for several radii.
+
+    The row-wise distances to the nearest blocked cell are computed once for all radii.
+    """
+    hdist = _row_distance_kernel(np.ascontiguousarray(blocked, dtype=np.bool_))
+    out = []
+    for radius in radii_cells:
+        half, k = _footprint_rows(float(radius))
+        out.append(_footprint_fit_kernel(hdist, half, k))
+    return out
 
 
 @functools.lru_cache(maxsize=16)
@@ -62,13 +75,9 @@ def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
 
 
 @njit(cache=True)
-def _config_free_kernel(blocked, half, k):  # pragma: no cover
-    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
-
-    Outside the raster counts as blocked (the body cannot leave the map).
-    """
+def _row_distance_kernel(blocked):  # pragma: no cover
+    """Distance along the row to the nearest blocked cell or the raster's edge."""
     rows, cols = blocked.shape
-    # hdist[r, c]: distance along the row to the nearest blocked cell or the raster's edge.
     hdist = np.empty((rows, cols), np.int64)
     for r in range(rows):
         last = -1  # the column left of the raster is blocked
@@ -81,6 +90,17 @@ def _config_free_kernel(blocked, half, k):  # pragma: no cover
             if blocked[r, c]:
                 last = c
             hdist[r, c] = min(hdist[r, c], last - c)
+    return hdist
+
+
+@njit(cache=True)
+def _footprint_fit_kernel(hdist, half, k):  # pragma: no cover
+    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
+
+    ``hdist``: :func:`_row_distance_kernel` of the blocked raster. Outside the raster counts
+    as blocked (the body cannot leave the map).
+    """
+    rows, cols = hdist.shape
     # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
     out = np.zeros((rows, cols), np.bool_)
     for r in range(k, rows - k):

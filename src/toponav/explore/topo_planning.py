@@ -196,7 +196,9 @@ class FrontierPlanning:
         # keep the robot out of sonar range of the unexplored space behind it. The sonars
         # still guard the drive in (a wall there blocks the plan and counts as a visit).
         passable = free | (self._optimistic & unknown)
-        config = pk.config_free_fast(~passable, radius)
+        # The robot joins the graph through ``passable`` with its bare body (_choose_path):
+        # the same blocked raster, so both C-spaces come from one row-distance pass.
+        config, join_free = pk.config_free_radii(~passable, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
         self._graph = topo
@@ -217,13 +219,14 @@ class FrontierPlanning:
             free=passable,
             occupied=occupied,
             config=config,
+            join_free=join_free,
             grid=grid,
             obs=obs,
         )
         return path, frontier, unknown
 
     def _choose_path(
-        self, graph, *, frontier, free, occupied, config, grid, obs
+        self, graph, *, frontier, free, occupied, config, join_free, grid, obs
     ) -> gn.PlannedPath | None:
         p = self.params
         frame = grid.frame
@@ -241,8 +244,10 @@ class FrontierPlanning:
         # (normal move) may only have clear lines through cells next to known obstacles.
         self._no_join = False
         links: list = []
-        for mask_of in (lambda: ~free, lambda: occupied):
-            blocked = ~pk.config_free_fast(mask_of(), self._body_radius_cells)
+        # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
+        body = self._body_radius_cells
+        for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
+            blocked = blocked_of()
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
