@@ -258,7 +258,7 @@ def prune_spurs(
         half = clearance_cells(blocked, np.array(junctions + tips), border=True)
         # How far the junction's disc reaches beyond the tip's: a spur no longer than
         # ``ratio`` times that only runs into a corner or a bump the disc already explains.
-        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0)
+        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0).tolist()
         lengths = path_lengths_cells([path for _, _, _, path in spurs])
         cut = [
             (eid, tip)
