@@ -23,6 +23,7 @@ The paper's navigation step, as plain functions on arrays and networkx graphs:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -31,7 +32,6 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from toponav.explore import plan_kernels as pk
 from toponav.frame import GridFrame
@@ -39,7 +39,6 @@ from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
-_EIGHT = np.ones((3, 3), dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -78,23 +77,37 @@ def as_simple_graph(graph: nx.Graph) -> nx.Graph:
         graph = graph.graph
     simple = nx.Graph()
     simple.add_nodes_from(graph.nodes(data=True))
+    if not graph.is_multigraph():
+        # Each pair once: the edges in the order the loop below would add them, in one call.
+        simple.add_edges_from(
+            (u, v, {"length_m": float(_edge_length(graph, u, v, stored))})
+            for u, v, stored in graph.edges(data="length_m")
+            if u != v
+        )
+        return simple
     for u, v, stored in graph.edges(data="length_m"):
         if u == v:
             continue
-        length = stored
-        if length is None:
-            a, b = graph.nodes[u], graph.nodes[v]
-            length = math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+        length = _edge_length(graph, u, v, stored)
         old = simple.get_edge_data(u, v)
         if old is None or length < old["length_m"]:
             simple.add_edge(u, v, length_m=float(length))
     return simple
 
 
+def _edge_length(graph: nx.Graph, u: object, v: object, stored: float | None) -> float:
+    """The stored ``length_m``, else the straight distance between the two nodes."""
+    if stored is not None:
+        return stored
+    a, b = graph.nodes[u], graph.nodes[v]
+    return math.hypot(a["x"] - b["x"], a["y"] - b["y"])
+
+
 def node_arrays(graph: nx.Graph) -> tuple[list, NDArray[np.float64]]:
     """Node ids in graph order and their world positions, shape ``(N, 2)``."""
-    ids = list(graph.nodes)
-    xy = np.array([(graph.nodes[n]["x"], graph.nodes[n]["y"]) for n in ids], dtype=float)
+    data = list(graph.nodes(data=True))
+    ids = [n for n, _ in data]
+    xy = np.array([(a["x"], a["y"]) for _, a in data], dtype=float)
     return ids, xy.reshape(-1, 2)
 
 
@@ -141,6 +154,15 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
     return dr[inside], dc[inside]
 
 
+@functools.lru_cache(maxsize=16)
+def _disc_offsets_read_only(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`disc_offsets`, computed once per radius (read-only arrays)."""
+    dr, dc = disc_offsets(radius_cells)
+    dr.setflags(write=False)
+    dc.setflags(write=False)
+    return dr, dc
+
+
 def count_in_discs(
     mask: NDArray[np.bool_], frame: GridFrame, xy_m: NDArray[np.float64], radius_m: float
 ) -> NDArray[np.int64]:
@@ -152,7 +174,7 @@ def count_in_discs(
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
-    dr, dc = disc_offsets(radius_m / frame.resolution_m)
+    dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
     return pk.count_in_discs_kernel(
         np.ascontiguousarray(mask, dtype=np.bool_),
@@ -171,6 +193,7 @@ def goal_node_scores(
     *,
     radius_m: float,
     min_cells: int,
+    nodes: tuple[list, NDArray[np.float64]] | None = None,
 ) -> dict:
     """Goal nodes and their frontier counts: nodes with ``>= min_cells`` frontier cells nearby.
 
@@ -186,13 +209,15 @@ def goal_node_scores(
         Disc radius around a node (the sensing radius: sonar range + body radius).
     min_cells : int
         Fewest frontier cells that make a node worth visiting.
+    nodes : tuple, optional
+        :func:`node_arrays` of ``graph`` when the caller has them already.
 
     Returns
     -------
     dict
         ``{node: frontier cell count}`` for the goal nodes only.
     """
-    ids, xy = node_arrays(graph)
+    ids, xy = node_arrays(graph) if nodes is None else nodes
     counts = count_in_discs(frontier, frame, xy, radius_m)
     return {n: int(k) for n, k in zip(ids, counts.tolist(), strict=True) if k >= min_cells}
 
@@ -312,8 +337,9 @@ def fallback_targets(
     rest = frontier & ~covered
     if not rest.any() or not config_free.any():
         return []
-    labels, count = ndimage.label(rest, structure=_EIGHT)
-    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+    labels, sizes, _ = components.label(rest, eight=True)
     limit_cells = sense_radius_m / frame.resolution_m
     # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).

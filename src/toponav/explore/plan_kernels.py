@@ -7,6 +7,7 @@ overheads dominate:
 - :func:`config_free_fast`: configuration space (the body footprint's dilation),
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
+- :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
 - :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
   C-space cell of each frontier cell, sight checks),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut.
@@ -14,6 +15,7 @@ overheads dominate:
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 
@@ -24,10 +26,12 @@ from toponav.raycast import segment_is_clear
 
 __all__ = [
     "config_free_fast",
+    "config_free_radii",
     "count_in_discs_kernel",
     "fallback_pick_kernel",
     "frontier_mask_kernel",
     "grid_join_kernel",
+    "mark_discs_kernel",
     "nearest_cell_kernel",
 ]
 
@@ -40,6 +44,25 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
     where the explorer computes it up to three times per decision.
     """
+    return config_free_radii(blocked, (radius_cells,))[0]
+
+
+def config_free_radii(blocked: np.ndarray, radii_cells: tuple[float, ...]) -> list[np.ndarray]:
+    """:func:`config_free_fast` of one ``blocked`` raster for several radii.
+
+    The row-wise distances to the nearest blocked cell are computed once for all radii.
+    """
+    hdist = _row_distance_kernel(np.ascontiguousarray(blocked, dtype=np.bool_))
+    out = []
+    for radius in radii_cells:
+        half, k = _footprint_rows(float(radius))
+        out.append(_footprint_fit_kernel(hdist, half, k))
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
+    """Half-widths of the footprint's rows (``dr = -k..k``) and ``k``; read only, cached."""
     from toponav.world.reachability import body_footprint  # noqa: PLC0415
 
     footprint = body_footprint(radius_cells)
@@ -47,17 +70,14 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
     half = (widths[rows] - 1) // 2
-    return _config_free_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), half, k)
+    half.setflags(write=False)
+    return half, k
 
 
 @njit(cache=True)
-def _config_free_kernel(blocked, half, k):  # pragma: no cover
-    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
-
-    Outside the raster counts as blocked (the body cannot leave the map).
-    """
+def _row_distance_kernel(blocked):  # pragma: no cover
+    """Distance along the row to the nearest blocked cell or the raster's edge."""
     rows, cols = blocked.shape
-    # hdist[r, c]: distance along the row to the nearest blocked cell or the raster's edge.
     hdist = np.empty((rows, cols), np.int64)
     for r in range(rows):
         last = -1  # the column left of the raster is blocked
@@ -70,18 +90,27 @@ def _config_free_kernel(blocked, half, k):  # pragma: no cover
             if blocked[r, c]:
                 last = c
             hdist[r, c] = min(hdist[r, c], last - c)
-    out = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        if r < k or r >= rows - k:
-            out[r, :] = False  # the footprint reaches outside the raster
-            continue
+    return hdist
+
+
+@njit(cache=True)
+def _footprint_fit_kernel(hdist, half, k):  # pragma: no cover
+    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
+
+    ``hdist``: :func:`_row_distance_kernel` of the blocked raster. Outside the raster counts
+    as blocked (the body cannot leave the map).
+    """
+    rows, cols = hdist.shape
+    # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
+    out = np.zeros((rows, cols), np.bool_)
+    for r in range(k, rows - k):
+        # Row by row of the footprint, whole raster rows at a time (branch-free, vectorised).
         for c in range(cols):
-            ok = True
-            for dr in range(-k, k + 1):
-                if hdist[r + dr, c] <= half[dr + k]:
-                    ok = False
-                    break
-            out[r, c] = ok
+            out[r, c] = hdist[r - k, c] > half[0]
+        for dr in range(1 - k, k + 1):
+            h = half[dr + k]
+            for c in range(cols):
+                out[r, c] &= hdist[r + dr, c] > h
     return out
 
 
@@ -166,6 +195,24 @@ def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: 
 
 
 @njit(cache=True)
+def mark_discs_kernel(rows, cols, r0, c0, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """Raster ``(rows, cols)`` with the cells at offsets ``(dr, dc)`` of every point set.
+
+    The discs of the goal nodes in one pass (offsets outside the raster are skipped).
+    """
+    out = np.zeros((rows, cols), np.bool_)
+    for i in range(r0.shape[0]):
+        r = r0[i]
+        c = c0[i]
+        for j in range(dr.shape[0]):
+            rr = r + dr[j]
+            cc = c + dc[j]
+            if 0 <= rr < rows and 0 <= cc < cols:
+                out[rr, cc] = True
+    return out
+
+
+@njit(cache=True)
 def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     """Frontier cells (:func:`toponav.explore.graph_nav.frontier_mask`) in one pass.
 
@@ -173,20 +220,26 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     ``min_piece`` cells (each piece flooded once from its first cell in raster order).
     """
     rows, cols = free.shape
+    # Free cells grown by one column each way, then the rows above and below: the 3 x 3
+    # test of every cell in branch-free passes.
+    wide = np.zeros((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            wide[r, c] = free[r, c]
+        for c in range(1, cols):
+            wide[r, c] |= free[r, c - 1]
+        for c in range(cols - 1):
+            wide[r, c] |= free[r, c + 1]
     mask = np.zeros((rows, cols), np.bool_)
     n = 0
     for r in range(rows):
+        up = max(r - 1, 0)
+        down = min(r + 1, rows - 1)
         for c in range(cols):
-            if not unknown[r, c] or ignored[r, c]:
-                continue
-            near = False
-            for a in range(max(r - 1, 0), min(r + 2, rows)):
-                for b in range(max(c - 1, 0), min(c + 2, cols)):
-                    if free[a, b]:
-                        near = True
-            if near:
-                mask[r, c] = True
-                n += 1
+            near = wide[up, c] | wide[r, c] | wide[down, c]
+            on = unknown[r, c] & ~ignored[r, c] & near
+            mask[r, c] = on
+            n += on
     if min_piece <= 1 or n == 0:
         return mask
     seen = np.zeros((rows, cols), np.bool_)
@@ -291,6 +344,20 @@ def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
     return node_at[goal // cols, goal - (goal // cols) * cols] - 1, corners[:m]
 
 
+@njit(cache=True, inline="always")
+def _square_count(table, r, c, k):  # pragma: no cover
+    """Cells of the summed-area ``table`` in the square of half-side ``k`` around ``(r, c)``."""
+    rows = table.shape[0] - 1
+    cols = table.shape[1] - 1
+    top = min(max(r - k, 0), rows)
+    bottom = min(max(r + k + 1, 0), rows)
+    left = min(max(c - k, 0), cols)
+    right = min(max(c + k + 1, 0), cols)
+    if top >= bottom or left >= right:
+        return 0
+    return table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
+
+
 @njit(cache=True)
 def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
@@ -308,11 +375,32 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     out_d = np.full(nq, np.inf)
     out_r = np.full(nq, -1, np.int64)
     out_c = np.full(nq, -1, np.int64)
+    # A summed-area table finds the first ring holding a cell (the smallest square around
+    # the query with one, by bisection): the rings inside it are empty and are skipped.
+    table = np.zeros((rows + 1, cols + 1), np.int64)
+    for r in range(rows):
+        run = 0
+        for c in range(cols):
+            run += mask[r, c]
+            table[r + 1, c + 1] = table[r, c + 1] + run
     for q in range(nq):
         r0 = rows_q[q]
         c0 = cols_q[q]
+        # Chebyshev distance to the farthest raster cell: no ring beyond it holds a cell.
+        far = max(abs(r0), abs(rows - 1 - r0), abs(c0), abs(cols - 1 - c0))
+        k_max = far if limit >= far else math.floor(limit)
+        if k_max < 0 or _square_count(table, r0, c0, k_max) == 0:
+            continue  # no cell within Chebyshev distance ``limit``
+        lo = 0
+        hi = k_max
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if _square_count(table, r0, c0, mid) > 0:
+                hi = mid
+            else:
+                lo = mid + 1
         best2 = np.inf
-        k = 0
+        k = lo
         while k <= limit and k * k <= best2:
             for dr in range(-k, k + 1):
                 r = r0 + dr

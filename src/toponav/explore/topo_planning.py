@@ -15,7 +15,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy import ndimage
 
 from toponav.explore import graph_nav as gn
 from toponav.explore import plan_kernels as pk
@@ -157,13 +156,10 @@ class FrontierPlanning:
         cand = frontier & self._ignored & (self._readmits < self.params.max_readmissions)
         if not cand.any():
             return False
-        eight = np.ones((3, 3), dtype=bool)
-        regions, _ = ndimage.label(unknown, structure=eight)
-        region_cells = np.bincount(regions.ravel())
-        region_cells[0] = 0
-        pieces, _ = ndimage.label(frontier, structure=eight)
-        piece_cells = np.bincount(pieces.ravel())
-        piece_cells[0] = 0
+        from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+        regions, region_cells, _ = components.label(unknown, eight=True)
+        pieces, piece_cells, _ = components.label(frontier, eight=True)
         take = (
             cand
             & (region_cells[regions] >= self._readmit_region)
@@ -200,7 +196,9 @@ class FrontierPlanning:
         # keep the robot out of sonar range of the unexplored space behind it. The sonars
         # still guard the drive in (a wall there blocks the plan and counts as a visit).
         passable = free | (self._optimistic & unknown)
-        config = pk.config_free_fast(~passable, radius)
+        # The robot joins the graph through ``passable`` with its bare body (_choose_path):
+        # the same blocked raster, so both C-spaces come from one row-distance pass.
+        config, join_free = pk.config_free_radii(~passable, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         graph = gn.as_simple_graph(topo)
         self._graph = topo
@@ -221,27 +219,35 @@ class FrontierPlanning:
             free=passable,
             occupied=occupied,
             config=config,
+            join_free=join_free,
             grid=grid,
             obs=obs,
         )
         return path, frontier, unknown
 
     def _choose_path(
-        self, graph, *, frontier, free, occupied, config, grid, obs
+        self, graph, *, frontier, free, occupied, config, join_free, grid, obs
     ) -> gn.PlannedPath | None:
         p = self.params
         frame = grid.frame
         ids, xy = gn.node_arrays(graph)
         goals = gn.goal_node_scores(
-            graph, frontier, frame, radius_m=self._goal_radius_m, min_cells=p.min_goal_cells
+            graph,
+            frontier,
+            frame,
+            radius_m=self._goal_radius_m,
+            min_cells=p.min_goal_cells,
+            nodes=(ids, xy),
         )
         robot_xy = (obs.pose.x_m, obs.pose.y_m)
         # Join the robot through known free space first; a robot pressed against a wall
         # (normal move) may only have clear lines through cells next to known obstacles.
         self._no_join = False
         links: list = []
-        for mask_of in (lambda: ~free, lambda: occupied):
-            blocked = ~pk.config_free_fast(mask_of(), self._body_radius_cells)
+        # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
+        body = self._body_radius_cells
+        for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
+            blocked = blocked_of()
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
@@ -249,19 +255,19 @@ class FrontierPlanning:
             )
             if links:
                 break
-        covered = np.zeros(frame.shape, dtype=bool)
         if links:
             # Fallback targets only in the robot's part of C-space: the nearest C-space cell of
             # a frontier seen through a door is often a small island of known free space
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
             config = _reachable_part(config, graph, links, robot_xy, frame)
-        for n in goals:
-            attrs = graph.nodes[n]
-            r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
-            rr, cc = r + self._goal_dr, c + self._goal_dc
-            ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
-            covered[rr[ok], cc[ok]] = True
+        nodes = graph.nodes
+        goal_x = np.array([nodes[n]["x"] for n in goals], dtype=float)
+        goal_y = np.array([nodes[n]["y"] for n in goals], dtype=float)
+        goal_r, goal_c = frame.world_to_cell(goal_x, goal_y)
+        covered = pk.mark_discs_kernel(
+            frame.rows, frame.cols, goal_r, goal_c, self._goal_dr, self._goal_dc
+        )
         extra = {}
         targets = gn.fallback_targets(
             frontier,
@@ -299,15 +305,15 @@ class FrontierPlanning:
 
 def _reachable_part(config, graph, links, robot_xy, frame):
     """The 8-connected components of ``config`` holding the robot or a node it joins."""
-    labels, _ = ndimage.label(config, structure=np.ones((3, 3), dtype=bool))
-    keep = set()
-    r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
-    if 0 <= r < frame.rows and 0 <= c < frame.cols:
-        keep.add(int(labels[r, c]))
-    for node, _dist in links:
-        attrs = graph.nodes[node]
-        r, c = (int(a) for a in frame.world_to_cell(attrs["x"], attrs["y"]))
+    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
+
+    labels, sizes, _ = components.label(config, eight=True)
+    keep = np.zeros(len(sizes), dtype=bool)
+    nodes = graph.nodes
+    xs = np.array([robot_xy[0]] + [nodes[node]["x"] for node, _dist in links], dtype=float)
+    ys = np.array([robot_xy[1]] + [nodes[node]["y"] for node, _dist in links], dtype=float)
+    for r, c in zip(*(a.tolist() for a in frame.world_to_cell(xs, ys)), strict=True):
         if 0 <= r < frame.rows and 0 <= c < frame.cols:
-            keep.add(int(labels[r, c]))
-    keep.discard(0)
-    return np.isin(labels, list(keep)) if keep else config
+            keep[labels[r, c]] = True
+    keep[0] = False
+    return components.select_kernel(labels, keep) if keep.any() else config

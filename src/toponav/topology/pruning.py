@@ -49,9 +49,27 @@ def _length_kernel(path):
     return total
 
 
+@njit(cache=True)
+def _lengths_kernel(allp, offsets):
+    out = np.empty(offsets.size - 1, np.float64)
+    for i in range(offsets.size - 1):
+        out[i] = _length_kernel(allp[offsets[i] : offsets[i + 1]])
+    return out
+
+
 def path_length_cells(path: NDArray[np.int64]) -> float:
     """Length of a pixel path in cells (steps of 1 or sqrt(2) between successive pixels)."""
     return float(_length_kernel(np.asarray(path, dtype=np.int64)))
+
+
+def path_lengths_cells(paths: list[NDArray[np.int64]]) -> list[float]:
+    """:func:`path_length_cells` of each path (the same floats), in one kernel call."""
+    if not paths:
+        return []
+    offsets = np.zeros(len(paths) + 1, np.int64)
+    np.cumsum([len(p) for p in paths], out=offsets[1:])
+    allp = np.concatenate(paths).astype(np.int64, copy=False).reshape(-1, 2)
+    return _lengths_kernel(allp, offsets).tolist()
 
 
 @njit(cache=True)
@@ -123,8 +141,16 @@ class ChainGraph:
         g = cls(node_rc=rc, node_ring=ring)
         for i in rc:
             g.incident[i] = []
+        if chains.anchored_paths is not None:
+            # Routed by the chaining kernel already.
+            for a, b, path in zip(
+                chains.src.tolist(), chains.dst.tolist(), chains.anchored_paths, strict=True
+            ):
+                g.add_edge(a, b, path, anchored=True)
+            return g
         for a, b, raw in zip(chains.src.tolist(), chains.dst.tolist(), chains.paths, strict=True):
-            # Route the chain's ends through their junction clusters to the node pixels.
+            # Route the chain's ends through their junction clusters to the node pixels
+            # (the routes end at the nodes' own pixels, so the path is anchored).
             r0, c0 = int(raw[0, 0]), int(raw[0, 1])
             r1, c1 = int(raw[-1, 0]), int(raw[-1, 1])
             path = raw
@@ -132,17 +158,18 @@ class ChainGraph:
                 head = chains.route_to_node(r0, c0)
                 tail = chains.route_to_node(r1, c1)
                 path = np.concatenate([head[::-1], raw[1:-1], tail])
-            g.add_edge(a, b, path)
+            g.add_edge(a, b, path, anchored=True)
         return g
 
-    def add_edge(self, a: int, b: int, path: NDArray[np.int64]) -> None:
-        """Add a chain, anchoring its ends at the node pixels."""
-        ra = self.node_rc[a]
-        rb = self.node_rc[b]
-        if (int(path[0, 0]), int(path[0, 1])) != ra:
-            path = np.concatenate([np.array([ra], np.int64), path])
-        if (int(path[-1, 0]), int(path[-1, 1])) != rb:
-            path = np.concatenate([path, np.array([rb], np.int64)])
+    def add_edge(self, a: int, b: int, path: NDArray[np.int64], *, anchored: bool = False) -> None:
+        """Add a chain, anchoring its ends at the node pixels (``anchored``: they are)."""
+        if not anchored:
+            ra = self.node_rc[a]
+            rb = self.node_rc[b]
+            if (int(path[0, 0]), int(path[0, 1])) != ra:
+                path = np.concatenate([np.array([ra], np.int64), path])
+            if (int(path[-1, 0]), int(path[-1, 1])) != rb:
+                path = np.concatenate([path, np.array([rb], np.int64)])
         eid = self.next_id
         self.next_id += 1
         self.edges[eid] = [a, b, path]
@@ -231,11 +258,12 @@ def prune_spurs(
         half = clearance_cells(blocked, np.array(junctions + tips), border=True)
         # How far the junction's disc reaches beyond the tip's: a spur no longer than
         # ``ratio`` times that only runs into a corner or a bump the disc already explains.
-        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0)
+        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0).tolist()
+        lengths = path_lengths_cells([path for _, _, _, path in spurs])
         cut = [
             (eid, tip)
-            for (eid, tip, _, path), r in zip(spurs, reach, strict=True)
-            if path_length_cells(path) <= max(prune_length_cells, spur_clearance_ratio * r)
+            for (eid, tip, _, _), r, length in zip(spurs, reach, lengths, strict=True)
+            if length <= max(prune_length_cells, spur_clearance_ratio * r)
         ]
         if not cut:
             break
@@ -392,27 +420,19 @@ def prune_small_loops(g: ChainGraph, blocked: NDArray[np.bool_], *, min_hole_cel
 def _hole_table(blocked: NDArray[np.bool_]) -> tuple[NDArray, NDArray, NDArray]:
     """Row, column (sorted by row) and size of one pixel of every hole of the free space.
 
-    A hole is a 4-connected blocked region that does not touch the raster's border.
+    A hole is a 4-connected blocked region that does not touch the raster's border; its pixel
+    is its first in raster order.
     """
-    from scipy import ndimage  # noqa: PLC0415
+    from toponav.topology.components import label  # noqa: PLC0415
 
-    labels, n = ndimage.label(np.pad(blocked, 1, constant_values=True))
-    labels = labels[1:-1, 1:-1]
-    if n == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    outer = 1  # the padding ring is labelled first (raster order starts on it)
-    sizes = np.bincount(labels.ravel(), minlength=n + 1)
-    boxes = ndimage.find_objects(labels)
-    reps, out_sizes = [], []
-    for lab in range(1, n + 1):
-        box = boxes[lab - 1]
-        if lab == outer or box is None:
-            continue
-        local = np.argwhere(labels[box] == lab)[0]
-        reps.append((box[0].start + local[0], box[1].start + local[1]))
-        out_sizes.append(sizes[lab])
-    rep_arr = np.array(reps, np.int64).reshape(-1, 2)
-    order = np.argsort(rep_arr[:, 0], kind="stable")
-    rep_arr = rep_arr[order]
-    return (np.ascontiguousarray(rep_arr[:, 0]), np.ascontiguousarray(rep_arr[:, 1]),
-            np.array(out_sizes, np.int64)[order])
+    _, sizes, first = label(np.pad(blocked, 1, constant_values=True), eight=False)
+    # Label 1 is the padding ring (raster order starts on it), the outside of every hole.
+    step = blocked.shape[1] + 2
+    rep_rows = first[2:] // step - 1
+    rep_cols = first[2:] % step - 1
+    order = np.argsort(rep_rows, kind="stable")
+    return (
+        np.ascontiguousarray(rep_rows[order]),
+        np.ascontiguousarray(rep_cols[order]),
+        sizes[2:][order].astype(np.int64),
+    )
