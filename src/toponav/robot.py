@@ -6,6 +6,7 @@ their own YAML file wherever a profile name is accepted (no code changes).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from importlib import resources
@@ -117,12 +118,14 @@ class RobotSpec:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidParameterError(f"robot {name} must be > 0, got {value!r}")
 
-    @property
+    # Cached (in the instance ``__dict__``, not a field: equality, hash and repr are the
+    # fields'): the controllers read these limits on every 32 ms step.
+    @functools.cached_property
     def max_speed_mps(self) -> float:
         """Top forward speed: both wheels at their limit."""
         return self.wheel_radius_m * self.max_wheel_speed_radps
 
-    @property
+    @functools.cached_property
     def max_turn_rate_radps(self) -> float:
         """Top turn rate in place: wheels at opposite limits."""
         return 2.0 * self.max_speed_mps / self.axle_length_m

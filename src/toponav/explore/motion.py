@@ -70,7 +70,8 @@ def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command
 
 
 @njit(cache=True)
-def _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit):  # pragma: no cover - compiled
+def sonar_travel_kernel(ranges, cos_a, range_m, cos_limit):  # pragma: no cover - compiled
+    """The loop of :func:`sonar_travel_m` (``cos_limit`` the cosine of the angle limit)."""
     best = np.inf
     for k in range(ranges.shape[0]):
         if ranges[k] < range_m and cos_a[k] > cos_limit:
@@ -79,7 +80,8 @@ def _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit):  # pragma: no cover
 
 
 @njit(cache=True)
-def _swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, half):  # noqa: PLR0917  # pragma: no cover
+def swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, half):  # noqa: PLR0917  # pragma: no cover
+    """The loop of :func:`swept_travel_m` (``half`` the corridor's half width)."""
     best = np.inf
     for k in range(ranges.shape[0]):
         if ranges[k] >= range_m or cos_a[k] <= 0.0:
@@ -100,7 +102,7 @@ def sonar_travel_m(
     echo the result is ``inf``. See the module docstring for the plane model.
     """
     # (The kernels' float64 results come back as Python floats.)
-    return _sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
+    return sonar_travel_kernel(ranges_m, geometry.cos_a, geometry.range_m, math.cos(max_angle_rad))
 
 
 def swept_travel_m(
@@ -117,7 +119,7 @@ def swept_travel_m(
     ``x - sqrt(r'^2 - y^2)`` of travel. Unlike :func:`sonar_travel_m` this ignores the jambs
     of a door the robot drives through, and a wall it drives along.
     """
-    return _swept_travel_kernel(
+    return swept_travel_kernel(
         ranges_m,
         geometry.cos_a,
         geometry.sin_a,
@@ -170,8 +172,12 @@ def follow_step(
     robot: RobotSpec,
     geometry: SonarGeometry,
     params: FollowParams,
+    travel_m: float | None = None,
 ) -> tuple[int, Command, str]:
     """One control step of driving node by node along ``waypoints_xy_m``.
+
+    ``travel_m`` is :func:`swept_travel_m` of these ranges with the body radius and
+    ``params.block_lateral_margin_m``, when the caller has computed it already.
 
     Returns
     -------
@@ -195,16 +201,17 @@ def follow_step(
     heading = math.atan2(ty - y, tx - x)
     # wrap_angle(heading - theta), written out (every step of graph navigation).
     if abs((heading - theta + math.pi) % _TWO_PI - math.pi) <= params.turn_in_place_rad:
-        radius = robot.body_radius_m
-        travel = _swept_travel_kernel(  # swept_travel_m, one Python call less per step
-            ranges_m,
-            geometry.cos_a,
-            geometry.sin_a,
-            geometry.range_m,
-            radius,
-            radius + params.block_lateral_margin_m,
-        )
-        if travel < params.block_distance_m and travel < dist:
+        if travel_m is None:
+            radius = robot.body_radius_m
+            travel_m = swept_travel_kernel(  # swept_travel_m, one Python call less per step
+                ranges_m,
+                geometry.cos_a,
+                geometry.sin_a,
+                geometry.range_m,
+                radius,
+                radius + params.block_lateral_margin_m,
+            )
+        if travel_m < params.block_distance_m and travel_m < dist:
             return index, Command(0.0, 0.0), "blocked"
     return index, heading_command(theta, heading, robot, params.drive), "driving"
 
@@ -241,9 +248,10 @@ class NormalMoveParams:
 
 
 @njit(cache=True)
-def _normal_readings_kernel(ranges, cos_a, sin_a, range_m, radius, cos_limit, influence_m):  # noqa: PLR0917  # pragma: no cover
-    swept = _swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, radius)
-    travel = _sonar_travel_kernel(ranges, cos_a, range_m, cos_limit)
+def normal_readings_kernel(ranges, cos_a, sin_a, range_m, radius, cos_limit, influence_m):  # noqa: PLR0917  # pragma: no cover
+    """The loops of :func:`normal_readings` (also called from the explorer's step kernel)."""
+    swept = swept_travel_kernel(ranges, cos_a, sin_a, range_m, radius, radius)
+    travel = sonar_travel_kernel(ranges, cos_a, range_m, cos_limit)
     # No front sector (a cosine above 1): normal move uses the push only.
     ax, ay, _front = avoid_kernel(ranges, cos_a, sin_a, influence_m, 2.0)
     return swept, travel, ax, ay
@@ -264,7 +272,7 @@ def normal_readings(
         distance :func:`sonar_travel_m` over ``params.sector_rad``, and the push of
         :func:`toponav.explore.behaviours.avoidance_vector` at ``params.side_distance_m``.
     """
-    return _normal_readings_kernel(
+    return normal_readings_kernel(
         ranges_m,
         geometry.cos_a,
         geometry.sin_a,

@@ -36,14 +36,28 @@ class FollowPlan:
 class PlanFollowing:
     """Following the plan (a mixin of the topological explorer)."""
 
-    def _follow(self, grid: OccupancyGrid, obs: Observation) -> Command | None:
-        """One step along the plan; ``None`` when the plan ended and normal move takes over."""
+    def _follow(self, grid: OccupancyGrid, obs: Observation, travel_m: float) -> Command | None:
+        """One step along the plan; ``None`` when the plan ended and normal move takes over.
+
+        ``travel_m`` is the swept travel ahead (``travel_m`` of
+        :func:`toponav.explore.motion.follow_step`), read with this step's echo marking.
+        """
         plan = self._plan
         t = obs.t_s
         if plan is None:
             self._to_normal(t)
             return None
-        command, event = self._step_plan(plan, obs)
+        # _step_plan, written out (every step of graph navigation).
+        plan.index, command, event = follow_step(
+            plan.path.waypoints_xy_m,
+            plan.index,
+            obs.pose,
+            obs.ranges_m,
+            robot=self._robot,
+            geometry=self._geometry,
+            params=self._follow_params,
+            travel_m=travel_m,
+        )
         if event == "arrived":
             self._events["arrived"] += 1
             self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)
@@ -81,32 +95,27 @@ class PlanFollowing:
                 self._to_normal(t)
                 return None
             if self._replan(grid, obs):
-                return self._follow_once(obs)
+                return self._follow_once(obs, travel_m)
             if self._status.done:
                 return Command(0.0, 0.0)
             self._to_normal(t)
             return None
         return command
 
-    def _step_plan(self, plan: FollowPlan, obs: Observation) -> tuple[Command, str]:
-        """Advance ``plan`` by one step of the node-to-node follower; ``(command, event)``."""
-        index, command, event = follow_step(
+    def _follow_once(self, obs: Observation, travel_m: float) -> Command:
+        """The first step of a fresh plan (no second replan in the same step)."""
+        plan = self._plan
+        assert plan is not None
+        plan.index, command, event = follow_step(
             plan.path.waypoints_xy_m,
             plan.index,
             obs.pose,
             obs.ranges_m,
             robot=self._robot,
             geometry=self._geometry,
-            params=self.params.follow,
+            params=self._follow_params,
+            travel_m=travel_m,
         )
-        plan.index = index
-        return command, event
-
-    def _follow_once(self, obs: Observation) -> Command:
-        """The first step of a fresh plan (no second replan in the same step)."""
-        plan = self._plan
-        assert plan is not None
-        command, event = self._step_plan(plan, obs)
         return command if event == "driving" else Command(0.0, 0.0)
 
     def _goal_explored(self, grid: OccupancyGrid, plan: FollowPlan) -> bool:
@@ -140,18 +149,14 @@ class PlanFollowing:
         would be inside it), so driving along a wall is not disturbed. ``(u, v)`` is the
         robot's position in image coordinates (``self._uv``), ``theta_rad`` its heading.
         """
-        du, dv = math.cos(theta_rad), -math.sin(theta_rad)
-        a, b = self._front_span_cells
-        lo = self._log_odds(grid)
-        return tk.segment_blocked_kernel(
-            lo,
+        return tk.front_blocked_kernel(
+            self._log_odds(grid),
             self._echo,
             self._occupied_threshold,
-            u + a * du,
-            v + a * dv,
-            u + b * du,
-            v + b * dv,
-            self._front_halfwidth_cells,
+            theta_rad,
+            u,
+            v,
+            self._step_consts,
         )
 
     def _segment_still_clear(self, grid: OccupancyGrid, obs: Observation, plan: FollowPlan) -> bool:

@@ -4,6 +4,9 @@ Each runs on the cells around the robot or a segment only, so that ``decide`` st
 the 32 ms steps where the explorer only follows its plan:
 
 - :func:`mark_echoes`: the sticky layer of near sonar echoes (against specular clearing),
+- :func:`follow_step_kernel` and :func:`normal_step_kernel`: everything a step of either
+  behaviour reads from the sonars and the cells ahead, with the echo marking, in one call
+  (constants packed by :func:`step_constants`; a kernel call costs per argument),
 - :func:`expose_kernel`: exposure time of frontier cells in sight, giving up stale ones,
 - :func:`frontier_count_kernel`: frontier cells in a disc (is a goal still worth it?),
 - :func:`segment_blocked_kernel`: does a known obstacle come within a body radius of the
@@ -21,11 +24,22 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from toponav.explore.echo_kernels import mark_echo_cells
+from toponav.explore.motion import normal_readings_kernel, swept_travel_kernel
 from toponav.raycast import segment_is_clear
 
-__all__ = ["expose_kernel", "frontier_count_kernel", "mark_echoes", "segment_blocked_kernel"]
+__all__ = [
+    "expose_kernel",
+    "follow_step_kernel",
+    "front_blocked_kernel",
+    "frontier_count_kernel",
+    "mark_echoes",
+    "normal_step_kernel",
+    "segment_blocked_kernel",
+    "step_constants",
+]
 
 
 @njit(cache=True)
@@ -40,6 +54,110 @@ def mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, rang
     land a cell or two off the surface, into a doorway.
     """
     mark_echo_cells(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, range_m, 1.0)
+
+
+def step_constants(  # noqa: PLR0917
+    body_cells: float,
+    res_m: float,
+    echo_range_m: float,
+    sonar_range_m: float,
+    body_radius_m: float,
+    follow_half_m: float,
+    cos_sector: float,
+    influence_m: float,
+    touch_m: float,
+    front_span_cells: tuple[float, float],
+    front_halfwidth_cells: float,
+) -> NDArray[np.float64]:
+    """The per-run constants of :func:`follow_step_kernel` and :func:`normal_step_kernel`.
+
+    Parameters
+    ----------
+    body_cells, res_m, echo_range_m : float
+        Of :func:`mark_echoes`: body radius (cells), cell size, marking range.
+    sonar_range_m, body_radius_m : float
+        The sonars' maximum range and the body radius (metres).
+    follow_half_m : float
+        Half width of the swept corridor of :func:`toponav.explore.motion.follow_step`.
+    cos_sector, influence_m : float
+        Of :func:`toponav.explore.motion.normal_readings`: cosine of the sector half-angle,
+        push influence distance.
+    touch_m : float
+        Swept travel below which normal move turns first (the front strip is not needed).
+    front_span_cells, front_halfwidth_cells : float
+        The strip ahead of the body checked for known obstacles: from ``span[0]`` to
+        ``span[1]`` cells along the heading, this half width (cells).
+    """
+    return np.array(
+        [
+            body_cells,
+            res_m,
+            echo_range_m,
+            sonar_range_m,
+            body_radius_m,
+            follow_half_m,
+            cos_sector,
+            influence_m,
+            touch_m,
+            front_span_cells[0],
+            front_span_cells[1],
+            front_halfwidth_cells,
+        ],
+        dtype=np.float64,
+    )
+
+
+@njit(cache=True)
+def follow_step_kernel(echo, ranges, geometry, consts, theta, u, v):  # noqa: PLR0917  # pragma: no cover
+    """:func:`mark_echoes`, then the swept travel ahead of a graph-navigation step.
+
+    ``geometry`` is ``(cos_a, sin_a)`` as rows of one array, ``consts`` from
+    :func:`step_constants`. Returns
+    :func:`toponav.explore.motion.swept_travel_m` with the follower's corridor width.
+    """
+    cos_a = geometry[0]
+    sin_a = geometry[1]
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
+    return swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
+
+
+@njit(cache=True)
+def normal_step_kernel(echo, lo, ranges, geometry, consts, theta, u, v, occ_thr):  # noqa: PLR0917  # pragma: no cover
+    """:func:`mark_echoes`, then what a normal-move step reads.
+
+    Arguments as :func:`follow_step_kernel`, with ``lo`` and ``occ_thr`` for the cells ahead.
+    Returns ``(follow_swept, swept, travel, ax, ay, front_blocked)``: the follower's swept
+    travel (a stalled step may start following), :func:`toponav.explore.motion.normal_readings`,
+    and whether a known obstacle cell lies in the strip just ahead of the body (only judged
+    when ``swept`` is at least the touching distance; ``False`` otherwise).
+    """
+    cos_a = geometry[0]
+    sin_a = geometry[1]
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
+    follow_swept = swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
+    swept, travel, ax, ay = normal_readings_kernel(
+        ranges, cos_a, sin_a, consts[3], consts[4], consts[6], consts[7]
+    )
+    front = False
+    if swept >= consts[8]:
+        front = front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts)
+    return follow_swept, swept, travel, ax, ay, front
+
+
+@njit(cache=True)
+def front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts):  # noqa: PLR0917  # pragma: no cover
+    """Whether an occupied or echo cell lies in the strip just ahead of the body.
+
+    The strip of :func:`step_constants` along heading ``theta`` from image position
+    ``(u, v)``, by :func:`segment_blocked_kernel`.
+    """
+    du = math.cos(theta)
+    dv = -math.sin(theta)
+    a = consts[9]
+    b = consts[10]
+    return segment_blocked_kernel(
+        lo, echo, occ_thr, u + a * du, v + a * dv, u + b * du, v + b * dv, consts[11]
+    )
 
 
 @njit(cache=True)

@@ -84,6 +84,11 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         """Forget every plan and counter; ``robot`` is the body being driven."""
         self._robot = robot
         self._geometry = sonar_geometry(robot)
+        # cos_a and sin_a as the rows of one array: one kernel argument less per step.
+        self._geometry_rows = np.ascontiguousarray(
+            np.stack([self._geometry.cos_a, self._geometry.sin_a])
+        )
+        self._follow_params = self.params.follow
         # The robot's limits as plain floats (its properties are recomputed on every read).
         self._max_speed_mps = robot.max_speed_mps
         self._max_turn_radps = robot.max_turn_rate_radps
@@ -134,20 +139,32 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             self._setup(grid)
         t = obs.t_s
         pose = obs.pose
-        geom = self._geometry
-        u, v = self._uv(pose.x_m, pose.y_m)
-        tk.mark_echoes(
-            self._echo,
-            obs.ranges_m,
-            geom.cos_a,
-            geom.sin_a,
-            pose.theta_rad,
-            u,
-            v,
-            self._body_radius_cells,
-            self._res_m,
-            self._echo_range_m,
-        )
+        theta = pose.theta_rad
+        ranges = obs.ranges_m
+        ox, oy = self._origin_xy_m  # self._uv, written out
+        u = (pose.x_m - ox) / self._res_m
+        v = self._rows - (pose.y_m - oy) / self._res_m
+        # The echo marking and all this step's behaviour reads of the sonars (and, in normal
+        # move, of the cells just ahead) in one kernel call.
+        readings = front = None
+        if self._mode == "normal":
+            lo = self._lo_view if grid is self._grid else self._log_odds(grid)
+            travel, swept, sonar_m, ax, ay, front = tk.normal_step_kernel(
+                self._echo,
+                lo,
+                ranges,
+                self._geometry_rows,
+                self._step_consts,
+                theta,
+                u,
+                v,
+                self._occupied_threshold,
+            )
+            readings = (swept, sonar_m, ax, ay)
+        else:
+            travel = tk.follow_step_kernel(
+                self._echo, ranges, self._geometry_rows, self._step_consts, theta, u, v
+            )
         if t >= self._next_sample_s:
             self._sample_growth(grid, obs)
             if t - self._last_growth_s > self.params.stuck_timeout_s:
@@ -158,17 +175,17 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 )
                 return Command(0.0, 0.0)
         if self._mode == "follow":
-            command = self._follow(grid, obs)
+            command = self._follow(grid, obs, travel)
             if command is not None:
                 return command
         if self._stalled(t):
             if self._replan(grid, obs):
-                command = self._follow(grid, obs)
+                command = self._follow(grid, obs, travel)
                 if command is not None:
                     return command
             if self._status.done:
                 return Command(0.0, 0.0)
-        readings = None
+        geom = self._geometry
         if obs.collided and self._mode == "normal":
             # Pushing against something the sonars do not see: turn away in place first.
             # Back off along the path just driven (known free) for a moment, then turn.
@@ -178,16 +195,16 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             )
             self._spin_dir = 1.0 if self._turn >= 0 else -1.0
         elif t >= self._spin_until_s:
-            # All the sonar readings of this step in one kernel call (normal_move too).
-            readings = normal_readings(obs.ranges_m, geom, self._body_radius_m, self.params.normal)
+            if readings is None:  # the step began in graph navigation
+                readings = normal_readings(ranges, geom, self._body_radius_m, self.params.normal)
             if readings[0] < _TOUCH_TRAVEL_M:
                 # An echo at touching distance in the body's swept corridor: turn away for a
                 # fixed time. Normal move's own turn stops as soon as the way looks clear,
                 # but a wall corner echoes on one step and not the next, so it drove into
                 # one (maze seed 20, 0.16 s after the start).
-                self._spin_dir = float(roomier_side(obs.ranges_m, geom))
+                self._spin_dir = float(roomier_side(ranges, geom))
                 self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
-            elif self._front_blocked(grid, u, v, pose.theta_rad):
+            elif self._front_blocked(grid, u, v, theta) if front is None else front:
                 # A known wall (grid or echo) right in front that the sonars miss (a post
                 # between two cones, a corner at a grazing angle): turn before touching it.
                 self._spin_until_s = t + 0.5 * self.params.contact_turn_rad / self._max_turn_radps
@@ -197,7 +214,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         if t < self._spin_until_s:
             return Command(0.0, self._spin_dir * self._max_turn_radps)
         command, self._turn = normal_move(
-            obs.ranges_m, self._robot, geom, self.params.normal, self._turn, readings=readings
+            ranges, self._robot, geom, self.params.normal, self._turn, readings=readings
         )
         return command
 
@@ -284,6 +301,19 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         radius = self._body_radius_cells
         self._front_span_cells = (0.5 * radius, radius + 1.0)
         self._front_halfwidth_cells = max(0.7 * radius - 0.7071, 0.0)
+        self._step_consts = tk.step_constants(
+            self._body_radius_cells,
+            res,
+            self._echo_range_m,
+            self._geometry.range_m,
+            robot.body_radius_m,
+            robot.body_radius_m + p.follow.block_lateral_margin_m,
+            math.cos(p.normal.sector_rad),
+            p.normal.side_distance_m,
+            _TOUCH_TRAVEL_M,
+            self._front_span_cells,
+            self._front_halfwidth_cells,
+        )
 
     def _log_odds(self, grid: OccupancyGrid) -> np.ndarray:
         """``grid.log_odds``: one read-only view of the grid's array serves every step.
