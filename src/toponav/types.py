@@ -26,12 +26,20 @@ class Pose:
         return math.hypot(x_m - self.x_m, y_m - self.y_m)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Command:
     """A velocity command: forward speed and turn rate; the simulator clamps to wheel limits."""
 
     v_mps: float = 0.0
     omega_radps: float = 0.0
+
+    def __init__(self, v_mps: float = 0.0, omega_radps: float = 0.0) -> None:
+        # The generated frozen __init__ stores each field through object.__setattr__; every
+        # explorer makes a Command per 32 ms step, and filling __dict__ takes about half the
+        # time. The same instance: fields, equality, hash and repr are the dataclass's.
+        d = self.__dict__
+        d["v_mps"] = v_mps
+        d["omega_radps"] = omega_radps
 
 
 @dataclass(frozen=True, eq=False)
