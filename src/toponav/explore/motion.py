@@ -31,7 +31,6 @@ from toponav.explore.behaviours import (
     DriveParams,
     SonarGeometry,
     avoid_kernel,
-    clamp,
     heading_command,
     wrap_angle,
 )
@@ -63,10 +62,13 @@ def limit_command(v_mps: float, omega_radps: float, robot: RobotSpec) -> Command
     otherwise clip each wheel and change the curvature).
     """
     w_max = robot.max_turn_rate_radps
-    omega = clamp(omega_radps, -w_max, w_max)
+    # clamp() written out (a call per clamp cost more than the comparisons): same floats.
+    omega = omega_radps if omega_radps < w_max else w_max
+    omega = omega if omega > -w_max else -w_max
     budget = robot.max_speed_mps - abs(omega) * (robot.axle_length_m / 2.0)
     budget = 0.0 if budget < 0.0 else budget  # max(budget, 0.0), the same float
-    return Command(clamp(v_mps, -budget, budget), omega)
+    v = v_mps if v_mps < budget else budget
+    return Command(v if v > -budget else -budget, omega)
 
 
 @njit(cache=True)

@@ -57,6 +57,8 @@ def mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, body_cells, res_m, rang
 
 
 def step_constants(  # noqa: PLR0917
+    cos_a: NDArray[np.float64],
+    sin_a: NDArray[np.float64],
     body_cells: float,
     res_m: float,
     echo_range_m: float,
@@ -71,8 +73,13 @@ def step_constants(  # noqa: PLR0917
 ) -> NDArray[np.float64]:
     """The per-run constants of :func:`follow_step_kernel` and :func:`normal_step_kernel`.
 
+    One array (a kernel call costs per argument): ``cos_a``, then ``sin_a``, then the
+    scalars in the order below.
+
     Parameters
     ----------
+    cos_a, sin_a : ndarray of float64, shape (count,)
+        The sonar mount directions (:class:`toponav.explore.behaviours.SonarGeometry`).
     body_cells, res_m, echo_range_m : float
         Of :func:`mark_echoes`: body radius (cells), cell size, marking range.
     sonar_range_m, body_radius_m : float
@@ -88,41 +95,41 @@ def step_constants(  # noqa: PLR0917
         The strip ahead of the body checked for known obstacles: from ``span[0]`` to
         ``span[1]`` cells along the heading, this half width (cells).
     """
-    return np.array(
-        [
-            body_cells,
-            res_m,
-            echo_range_m,
-            sonar_range_m,
-            body_radius_m,
-            follow_half_m,
-            cos_sector,
-            influence_m,
-            touch_m,
-            front_span_cells[0],
-            front_span_cells[1],
-            front_halfwidth_cells,
-        ],
-        dtype=np.float64,
-    )
+    scalars = [
+        body_cells,
+        res_m,
+        echo_range_m,
+        sonar_range_m,
+        body_radius_m,
+        follow_half_m,
+        cos_sector,
+        influence_m,
+        touch_m,
+        front_span_cells[0],
+        front_span_cells[1],
+        front_halfwidth_cells,
+    ]
+    return np.concatenate([cos_a, sin_a, np.array(scalars, dtype=np.float64)])
 
 
 @njit(cache=True)
-def follow_step_kernel(echo, ranges, geometry, consts, theta, u, v):  # noqa: PLR0917  # pragma: no cover
+def follow_step_kernel(echo, ranges, consts, theta, u, v):  # noqa: PLR0917  # pragma: no cover
     """:func:`mark_echoes`, then the swept travel ahead of a graph-navigation step.
 
-    ``geometry`` is ``(cos_a, sin_a)`` as rows of one array, ``consts`` from
-    :func:`step_constants`. Returns
-    :func:`toponav.explore.motion.swept_travel_m` with the follower's corridor width.
+    ``consts`` from :func:`step_constants`, ``(u, v)`` the robot's image position, ``theta``
+    its heading. Returns :func:`toponav.explore.motion.swept_travel_m` with the follower's
+    corridor width.
     """
-    cos_a = geometry[0]
-    sin_a = geometry[1]
-    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
-    return swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
+    n = ranges.shape[0]
+    cos_a = consts[:n]
+    sin_a = consts[n : 2 * n]
+    c = consts[2 * n :]
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, c[0], c[1], c[2])
+    return swept_travel_kernel(ranges, cos_a, sin_a, c[3], c[4], c[5])
 
 
 @njit(cache=True)
-def normal_step_kernel(echo, lo, ranges, geometry, consts, theta, u, v, occ_thr):  # noqa: PLR0917  # pragma: no cover
+def normal_step_kernel(echo, lo, ranges, consts, theta, u, v, occ_thr):  # noqa: PLR0917  # pragma: no cover
     """:func:`mark_echoes`, then what a normal-move step reads.
 
     Arguments as :func:`follow_step_kernel`, with ``lo`` and ``occ_thr`` for the cells ahead.
@@ -131,15 +138,15 @@ def normal_step_kernel(echo, lo, ranges, geometry, consts, theta, u, v, occ_thr)
     and whether a known obstacle cell lies in the strip just ahead of the body (only judged
     when ``swept`` is at least the touching distance; ``False`` otherwise).
     """
-    cos_a = geometry[0]
-    sin_a = geometry[1]
-    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
-    follow_swept = swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
-    swept, travel, ax, ay = normal_readings_kernel(
-        ranges, cos_a, sin_a, consts[3], consts[4], consts[6], consts[7]
-    )
+    n = ranges.shape[0]
+    cos_a = consts[:n]
+    sin_a = consts[n : 2 * n]
+    c = consts[2 * n :]
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, c[0], c[1], c[2])
+    follow_swept = swept_travel_kernel(ranges, cos_a, sin_a, c[3], c[4], c[5])
+    swept, travel, ax, ay = normal_readings_kernel(ranges, cos_a, sin_a, c[3], c[4], c[6], c[7])
     front = False
-    if swept >= consts[8]:
+    if swept >= c[8]:
         front = front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts)
     return follow_swept, swept, travel, ax, ay, front
 
@@ -148,15 +155,16 @@ def normal_step_kernel(echo, lo, ranges, geometry, consts, theta, u, v, occ_thr)
 def front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts):  # noqa: PLR0917  # pragma: no cover
     """Whether an occupied or echo cell lies in the strip just ahead of the body.
 
-    The strip of :func:`step_constants` along heading ``theta`` from image position
-    ``(u, v)``, by :func:`segment_blocked_kernel`.
+    The strip of :func:`step_constants` (``consts``) along heading ``theta`` from image
+    position ``(u, v)``, by :func:`segment_blocked_kernel`.
     """
+    c = consts[consts.shape[0] - 12 :]
     du = math.cos(theta)
     dv = -math.sin(theta)
-    a = consts[9]
-    b = consts[10]
+    a = c[9]
+    b = c[10]
     return segment_blocked_kernel(
-        lo, echo, occ_thr, u + a * du, v + a * dv, u + b * du, v + b * dv, consts[11]
+        lo, echo, occ_thr, u + a * du, v + a * dv, u + b * du, v + b * dv, c[11]
     )
 
 

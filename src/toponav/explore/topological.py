@@ -84,10 +84,6 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         """Forget every plan and counter; ``robot`` is the body being driven."""
         self._robot = robot
         self._geometry = sonar_geometry(robot)
-        # cos_a and sin_a as the rows of one array: one kernel argument less per step.
-        self._geometry_rows = np.ascontiguousarray(
-            np.stack([self._geometry.cos_a, self._geometry.sin_a])
-        )
         self._follow_params = self.params.follow
         # The robot's limits as plain floats (its properties are recomputed on every read).
         self._max_speed_mps = robot.max_speed_mps
@@ -153,7 +149,6 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 self._echo,
                 lo,
                 ranges,
-                self._geometry_rows,
                 self._step_consts,
                 theta,
                 u,
@@ -162,9 +157,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             )
             readings = (swept, sonar_m, ax, ay)
         else:
-            travel = tk.follow_step_kernel(
-                self._echo, ranges, self._geometry_rows, self._step_consts, theta, u, v
-            )
+            travel = tk.follow_step_kernel(self._echo, ranges, self._step_consts, theta, u, v)
         if t >= self._next_sample_s:
             self._sample_growth(grid, obs)
             if t - self._last_growth_s > self.params.stuck_timeout_s:
@@ -302,6 +295,8 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         self._front_span_cells = (0.5 * radius, radius + 1.0)
         self._front_halfwidth_cells = max(0.7 * radius - 0.7071, 0.0)
         self._step_consts = tk.step_constants(
+            self._geometry.cos_a,
+            self._geometry.sin_a,
             self._body_radius_cells,
             res,
             self._echo_range_m,
