@@ -124,7 +124,11 @@ class PlanFollowing:
         "Almost": fewer than ``min_goal_cells``, or none for a fallback goal that had fewer
         to begin with (its frontier piece may lie mostly outside the disc).
         """
-        need = min(self.params.min_goal_cells, max(plan.goal_cells, 1))
+        # min(min_goal_cells, max(goal_cells, 1)) as conditional expressions: the same int.
+        need = plan.goal_cells
+        need = 1 if need < 1 else need
+        most = self.params.min_goal_cells
+        need = need if need < most else most
         # _frontier_near, but counting only up to ``need`` (a goal still worth it has many).
         u, v = self._uv(*plan.path.goal_xy_m)
         count = tk.frontier_count_kernel(
@@ -135,7 +139,7 @@ class PlanFollowing:
             v,
             self._goal_dr,
             self._goal_dc,
-            grid.model.free_threshold,
+            self._free_threshold,
             self._occupied_threshold,
             need,
         )
@@ -172,7 +176,9 @@ class PlanFollowing:
         u0, v0 = self._uv(obs.pose.x_m, obs.pose.y_m)
         u1, v1 = self._uv(x1, y1)
         length = math.hypot(u1 - u0, v1 - v0)
-        skip = min(self._body_radius_cells * 0.5, length) / max(length, 1e-9)
+        # min(half radius, length) / max(length, 1e-9) as conditional expressions.
+        half = self._body_radius_cells * 0.5
+        skip = (length if length < half else half) / (1e-9 if length < 1e-9 else length)
         lo = self._log_odds(grid)
         return not tk.segment_blocked_kernel(
             lo,

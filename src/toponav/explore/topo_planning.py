@@ -72,7 +72,7 @@ class FrontierPlanning:
         """
         u, v = self._uv(x_m, y_m)
         self._n_given_up += tk.expose_kernel(
-            grid.log_odds,
+            self._log_odds(grid),
             self._echo,
             self._exposure_s,
             self._ignored,

@@ -320,6 +320,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             self._grid = grid
             self._lo_view = grid.log_odds
             self._occupied_threshold = grid.model.occupied_threshold
+            self._free_threshold = grid.model.free_threshold
         return self._lo_view
 
     def _uv(self, x_m: float, y_m: float) -> tuple[float, float]:
