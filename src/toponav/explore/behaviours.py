@@ -208,25 +208,59 @@ def heading_command(
         ``v_mps`` in ``[0, max_speed]``, ``omega_radps`` within the turn limit, and
         ``|v| + |omega| * axle / 2 <= max_speed`` (both wheels within their limit).
     """
-    err = (desired_heading_rad - theta_rad + math.pi) % _TWO_PI - math.pi
-    w_max = robot.max_turn_rate_radps
-    omega = params.turn_gain_per_s * err
-    # clamp(omega, -w_max, w_max) written out: this runs every step of every explorer.
+    v, omega = heading_kernel(
+        theta_rad,
+        desired_heading_rad,
+        robot.max_turn_rate_radps,
+        robot.max_speed_mps,
+        robot.axle_length_m,
+        params.turn_gain_per_s,
+        params.turn_in_place_rad,
+        params.speed_fraction,
+        params.stop_distance_m,
+        params.slow_distance_m,
+        front_m,
+    )
+    return Command(v, omega)
+
+
+@njit(cache=True)
+def heading_kernel(  # noqa: PLR0917  # pragma: no cover - compiled
+    theta_rad,
+    desired_rad,
+    w_max,
+    v_top,
+    axle_m,
+    gain,
+    turn_in_place_rad,
+    speed_fraction,
+    stop_m,
+    slow_m,
+    front_m,
+):
+    """The arithmetic of :func:`heading_command` on plain floats: ``(v, omega)``.
+
+    Compiled so that the topological follower runs it inside its per-step kernel; the
+    robot limits and the :class:`DriveParams` fields are passed in.
+    """
+    err = (desired_rad - theta_rad + math.pi) % (2.0 * math.pi) - math.pi
+    omega = gain * err
+    # clamp(omega, -w_max, w_max) and the other clamps as conditional expressions (the
+    # floats of the builtins min / max in the original Python).
     omega = omega if omega < w_max else w_max
     omega = omega if omega > -w_max else -w_max
-    v_top = robot.max_speed_mps
-    if abs(err) >= params.turn_in_place_rad:
+    if abs(err) >= turn_in_place_rad:
         v = 0.0
     else:
         ce = math.cos(err)
-        v = v_top * params.speed_fraction * ce * ce
-    if front_m < params.slow_distance_m:
-        span = params.slow_distance_m - params.stop_distance_m
-        v *= max(0.0, (front_m - params.stop_distance_m) / span)
-    # Conditional expressions for min(v, cap) and max(0, v): the same floats, cheaper.
-    cap = v_top - abs(omega) * robot.axle_length_m * 0.5
+        v = v_top * speed_fraction * ce * ce
+    if front_m < slow_m:
+        span = slow_m - stop_m
+        scale = (front_m - stop_m) / span
+        v *= scale if scale > 0.0 else 0.0
+    cap = v_top - abs(omega) * axle_m * 0.5
     v = cap if cap < v else v
-    return Command(v if v > 0.0 else 0.0, omega)
+    return (v if v > 0.0 else 0.0), omega
 
 
 @dataclass(frozen=True)

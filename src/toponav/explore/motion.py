@@ -31,20 +31,21 @@ from toponav.explore.behaviours import (
     DriveParams,
     SonarGeometry,
     avoid_kernel,
-    heading_command,
+    heading_kernel,
     wrap_angle,
 )
 from toponav.robot import RobotSpec
 from toponav.types import Command, Pose
 
-_TWO_PI = 2.0 * math.pi
-
 __all__ = [
     "FollowParams",
     "NormalMoveParams",
     "SonarGeometry",
+    "follow_constants",
+    "follow_outcome",
     "follow_step",
     "limit_command",
+    "next_waypoint",
     "normal_move",
     "normal_readings",
     "roomier_side",
@@ -165,6 +166,87 @@ class FollowParams:
         )
 
 
+def next_waypoint(
+    waypoints_xy_m: tuple[tuple[float, float], ...],
+    index: int,
+    x_m: float,
+    y_m: float,
+    tolerance_m: float,
+) -> tuple[int, float, float, float]:
+    """The first waypoint from ``index`` on farther than ``tolerance_m`` from ``(x_m, y_m)``.
+
+    Returns ``(index, tx, ty, dist)``: its index, position and distance; ``index`` is
+    ``len(waypoints_xy_m)`` when all are within reach (then ``(x_m, y_m, 0.0)`` follow).
+    """
+    count = len(waypoints_xy_m)
+    while index < count:
+        tx, ty = waypoints_xy_m[index]
+        dist = math.hypot(tx - x_m, ty - y_m)  # CPython's hypot (numba's rounds differently)
+        if dist > tolerance_m:
+            return index, tx, ty, dist
+        index += 1
+    return index, x_m, y_m, 0.0
+
+
+@functools.lru_cache(maxsize=8)
+def follow_constants(robot: RobotSpec, params: FollowParams) -> NDArray[np.float64]:
+    """What :func:`follow_steer_kernel` needs of ``robot`` and ``params``, as one array.
+
+    ``(turn_in_place_rad, block_distance_m, max_turn_rate_radps, max_speed_mps,
+    axle_length_m)`` and the fields of ``params.drive`` in the order of
+    :func:`toponav.explore.behaviours.heading_kernel`; read-only (cached per pair).
+    """
+    drive = params.drive
+    consts = np.array(
+        [
+            params.turn_in_place_rad,
+            params.block_distance_m,
+            robot.max_turn_rate_radps,
+            robot.max_speed_mps,
+            robot.axle_length_m,
+            drive.turn_gain_per_s,
+            drive.turn_in_place_rad,
+            drive.speed_fraction,
+            drive.stop_distance_m,
+            drive.slow_distance_m,
+        ],
+        dtype=np.float64,
+    )
+    consts.setflags(write=False)
+    return consts
+
+
+@njit(cache=True)
+def follow_steer_kernel(x, y, theta, tx, ty, dist, travel, consts):  # noqa: PLR0917  # pragma: no cover
+    """The steering of :func:`follow_step` towards waypoint ``(tx, ty)`` at ``dist``.
+
+    ``travel`` is the swept travel ahead, ``consts`` from :func:`follow_constants`.
+    Returns ``(blocked, v, omega)``: blocked (zero command) when the heading is within the
+    turn-in-place limit and an echo in the swept corridor is nearer than both the block
+    distance and the waypoint; else the command of
+    :func:`toponav.explore.behaviours.heading_command`.
+    """
+    heading = math.atan2(ty - y, tx - x)
+    # wrap_angle(heading - theta)
+    aligned = abs((heading - theta + math.pi) % (2.0 * math.pi) - math.pi) <= consts[0]
+    if aligned and travel < consts[1] and travel < dist:
+        return True, 0.0, 0.0
+    v, omega = heading_kernel(
+        theta,
+        heading,
+        consts[2],
+        consts[3],
+        consts[4],
+        consts[5],
+        consts[6],
+        consts[7],
+        consts[8],
+        consts[9],
+        math.inf,
+    )
+    return False, v, omega
+
+
 def follow_step(
     waypoints_xy_m: tuple[tuple[float, float], ...],
     index: int,
@@ -178,7 +260,8 @@ def follow_step(
 ) -> tuple[int, Command, str]:
     """One control step of driving node by node along ``waypoints_xy_m``.
 
-    ``travel_m`` is :func:`swept_travel_m` of these ranges with the body radius and
+    :func:`next_waypoint`, then :func:`follow_steer_kernel`. ``travel_m`` is
+    :func:`swept_travel_m` of these ranges with the body radius and
     ``params.block_lateral_margin_m``, when the caller has computed it already.
 
     Returns
@@ -190,32 +273,39 @@ def follow_step(
     event : {"driving", "arrived", "blocked"}
         ``blocked`` when the sonars see an obstacle on the straight segment ahead.
     """
-    x, y, theta = pose.x_m, pose.y_m, pose.theta_rad
-    count = len(waypoints_xy_m)
-    while index < count:
-        tx, ty = waypoints_xy_m[index]
-        dist = math.hypot(tx - x, ty - y)
-        if dist > params.arrive_tolerance_m:
-            break
-        index += 1
-    else:
-        return index, Command(0.0, 0.0), "arrived"
-    heading = math.atan2(ty - y, tx - x)
-    # wrap_angle(heading - theta), written out (every step of graph navigation).
-    if abs((heading - theta + math.pi) % _TWO_PI - math.pi) <= params.turn_in_place_rad:
-        if travel_m is None:
-            radius = robot.body_radius_m
-            travel_m = swept_travel_kernel(  # swept_travel_m, one Python call less per step
-                ranges_m,
-                geometry.cos_a,
-                geometry.sin_a,
-                geometry.range_m,
-                radius,
-                radius + params.block_lateral_margin_m,
-            )
-        if travel_m < params.block_distance_m and travel_m < dist:
-            return index, Command(0.0, 0.0), "blocked"
-    return index, heading_command(theta, heading, robot, params.drive), "driving"
+    x, y = pose.x_m, pose.y_m
+    index, tx, ty, dist = next_waypoint(waypoints_xy_m, index, x, y, params.arrive_tolerance_m)
+    if index >= len(waypoints_xy_m):
+        return index, *follow_outcome(index, len(waypoints_xy_m), False, 0.0, 0.0)
+    if travel_m is None:
+        radius = robot.body_radius_m
+        travel_m = swept_travel_kernel(
+            ranges_m,
+            geometry.cos_a,
+            geometry.sin_a,
+            geometry.range_m,
+            radius,
+            radius + params.block_lateral_margin_m,
+        )
+    blocked, v, omega = follow_steer_kernel(
+        x, y, pose.theta_rad, tx, ty, dist, travel_m, follow_constants(robot, params)
+    )
+    return index, *follow_outcome(index, len(waypoints_xy_m), blocked, v, omega)
+
+
+def follow_outcome(
+    index: int, count: int, blocked: bool, v_mps: float, omega_radps: float
+) -> tuple[Command, str]:
+    """The ``(command, event)`` of :func:`follow_step` from its parts.
+
+    ``index`` of :func:`next_waypoint` among ``count`` waypoints, and the
+    :func:`follow_steer_kernel` verdict ``(blocked, v_mps, omega_radps)``.
+    """
+    if index >= count:
+        return Command(0.0, 0.0), "arrived"
+    if blocked:
+        return Command(0.0, 0.0), "blocked"
+    return Command(v_mps, omega_radps), "driving"
 
 
 @dataclass(frozen=True)

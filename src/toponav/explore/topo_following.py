@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
-from toponav.explore.motion import follow_step
+from toponav.explore.motion import follow_outcome, follow_step
 from toponav.mapping import OccupancyGrid
 from toponav.types import Command, Observation
 
@@ -36,28 +36,42 @@ class FollowPlan:
 class PlanFollowing:
     """Following the plan (a mixin of the topological explorer)."""
 
-    def _follow(self, grid: OccupancyGrid, obs: Observation, travel_m: float) -> Command | None:
+    def _follow(
+        self,
+        grid: OccupancyGrid,
+        obs: Observation,
+        travel_m: float,
+        steer: tuple[int, bool, float, float] | None = None,
+    ) -> Command | None:
         """One step along the plan; ``None`` when the plan ended and normal move takes over.
 
         ``travel_m`` is the swept travel ahead (``travel_m`` of
-        :func:`toponav.explore.motion.follow_step`), read with this step's echo marking.
+        :func:`toponav.explore.motion.follow_step`), read with this step's echo marking;
+        ``steer`` the step of :func:`~toponav.explore.motion.follow_step` on this plan, when
+        the step kernel took it already (``index`` of ``next_waypoint`` and the verdict of
+        ``follow_steer_kernel``).
         """
         plan = self._plan
         t = obs.t_s
         if plan is None:
             self._to_normal(t)
             return None
-        # _step_plan, written out (every step of graph navigation).
-        plan.index, command, event = follow_step(
-            plan.path.waypoints_xy_m,
-            plan.index,
-            obs.pose,
-            obs.ranges_m,
-            robot=self._robot,
-            geometry=self._geometry,
-            params=self._follow_params,
-            travel_m=travel_m,
-        )
+        if steer is None:
+            plan.index, command, event = follow_step(
+                plan.path.waypoints_xy_m,
+                plan.index,
+                obs.pose,
+                obs.ranges_m,
+                robot=self._robot,
+                geometry=self._geometry,
+                params=self._follow_params,
+                travel_m=travel_m,
+            )
+        else:
+            plan.index, blocked, v_mps, omega = steer
+            command, event = follow_outcome(
+                plan.index, len(plan.path.waypoints_xy_m), blocked, v_mps, omega
+            )
         if event == "arrived":
             self._events["arrived"] += 1
             self._count_visit(grid, plan.path.goal_xy_m, strikes=3 if plan.bare else 1)

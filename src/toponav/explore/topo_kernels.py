@@ -27,7 +27,11 @@ from numba import njit
 from numpy.typing import NDArray
 
 from toponav.explore.echo_kernels import mark_echo_cells
-from toponav.explore.motion import normal_readings_kernel, swept_travel_kernel
+from toponav.explore.motion import (
+    follow_steer_kernel,
+    normal_readings_kernel,
+    swept_travel_kernel,
+)
 from toponav.raycast import segment_is_clear
 
 __all__ = [
@@ -70,11 +74,12 @@ def step_constants(  # noqa: PLR0917
     touch_m: float,
     front_span_cells: tuple[float, float],
     front_halfwidth_cells: float,
+    follow: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """The per-run constants of :func:`follow_step_kernel` and :func:`normal_step_kernel`.
 
-    One array (a kernel call costs per argument): ``cos_a``, then ``sin_a``, then the
-    scalars in the order below.
+    One array (a kernel call costs per argument): the scalars in the order below, then
+    ``follow``, then ``cos_a`` and ``sin_a``.
 
     Parameters
     ----------
@@ -94,6 +99,8 @@ def step_constants(  # noqa: PLR0917
     front_span_cells, front_halfwidth_cells : float
         The strip ahead of the body checked for known obstacles: from ``span[0]`` to
         ``span[1]`` cells along the heading, this half width (cells).
+    follow : ndarray of float64
+        :func:`toponav.explore.motion.follow_constants` of the robot and its follower.
     """
     scalars = [
         body_cells,
@@ -109,23 +116,33 @@ def step_constants(  # noqa: PLR0917
         front_span_cells[1],
         front_halfwidth_cells,
     ]
-    return np.concatenate([cos_a, sin_a, np.array(scalars, dtype=np.float64)])
+    return np.concatenate([np.array(scalars, dtype=np.float64), follow, cos_a, sin_a])
 
 
 @njit(cache=True)
-def follow_step_kernel(echo, ranges, consts, theta, u, v):  # noqa: PLR0917  # pragma: no cover
-    """:func:`mark_echoes`, then the swept travel ahead of a graph-navigation step.
+def _directions(consts, n):  # pragma: no cover - compiled
+    """The ``cos_a`` and ``sin_a`` parts of :func:`step_constants` for ``n`` sonars."""
+    first = consts.shape[0] - 2 * n
+    return consts[first : first + n], consts[first + n :]
+
+
+@njit(cache=True)
+def follow_step_kernel(echo, ranges, consts, theta, u, v, x, y, tx, ty, dist):  # noqa: PLR0917  # pragma: no cover
+    """:func:`mark_echoes`, then the swept travel and the steering of a graph-navigation step.
 
     ``consts`` from :func:`step_constants`, ``(u, v)`` the robot's image position, ``theta``
-    its heading. Returns :func:`toponav.explore.motion.swept_travel_m` with the follower's
-    corridor width.
+    its heading, ``(x, y)`` its world position; ``(tx, ty)`` the next waypoint at ``dist``
+    (:func:`toponav.explore.motion.next_waypoint`). Returns ``(travel, blocked, v, omega)``:
+    :func:`toponav.explore.motion.swept_travel_m` with the follower's corridor width and
+    :func:`toponav.explore.motion.follow_steer_kernel`.
     """
-    n = ranges.shape[0]
-    cos_a = consts[:n]
-    sin_a = consts[n : 2 * n]
-    c = consts[2 * n :]
-    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, c[0], c[1], c[2])
-    return swept_travel_kernel(ranges, cos_a, sin_a, c[3], c[4], c[5])
+    cos_a, sin_a = _directions(consts, ranges.shape[0])
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
+    travel = swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
+    blocked, v_mps, omega = follow_steer_kernel(
+        x, y, theta, tx, ty, dist, travel, consts[12 : consts.shape[0] - 2 * ranges.shape[0]]
+    )
+    return travel, blocked, v_mps, omega
 
 
 @njit(cache=True)
@@ -138,15 +155,14 @@ def normal_step_kernel(echo, lo, ranges, consts, theta, u, v, occ_thr):  # noqa:
     and whether a known obstacle cell lies in the strip just ahead of the body (only judged
     when ``swept`` is at least the touching distance; ``False`` otherwise).
     """
-    n = ranges.shape[0]
-    cos_a = consts[:n]
-    sin_a = consts[n : 2 * n]
-    c = consts[2 * n :]
-    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, c[0], c[1], c[2])
-    follow_swept = swept_travel_kernel(ranges, cos_a, sin_a, c[3], c[4], c[5])
-    swept, travel, ax, ay = normal_readings_kernel(ranges, cos_a, sin_a, c[3], c[4], c[6], c[7])
+    cos_a, sin_a = _directions(consts, ranges.shape[0])
+    mark_echoes(echo, ranges, cos_a, sin_a, theta, u, v, consts[0], consts[1], consts[2])
+    follow_swept = swept_travel_kernel(ranges, cos_a, sin_a, consts[3], consts[4], consts[5])
+    swept, travel, ax, ay = normal_readings_kernel(
+        ranges, cos_a, sin_a, consts[3], consts[4], consts[6], consts[7]
+    )
     front = False
-    if swept >= c[8]:
+    if swept >= consts[8]:
         front = front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts)
     return follow_swept, swept, travel, ax, ay, front
 
@@ -158,13 +174,12 @@ def front_blocked_kernel(lo, echo, occ_thr, theta, u, v, consts):  # noqa: PLR09
     The strip of :func:`step_constants` (``consts``) along heading ``theta`` from image
     position ``(u, v)``, by :func:`segment_blocked_kernel`.
     """
-    c = consts[consts.shape[0] - 12 :]
     du = math.cos(theta)
     dv = -math.sin(theta)
-    a = c[9]
-    b = c[10]
+    a = consts[9]
+    b = consts[10]
     return segment_blocked_kernel(
-        lo, echo, occ_thr, u + a * du, v + a * dv, u + b * du, v + b * dv, c[11]
+        lo, echo, occ_thr, u + a * du, v + a * dv, u + b * du, v + b * dv, consts[11]
     )
 
 

@@ -49,7 +49,13 @@ from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
 from toponav.explore.base import ExplorerStats, ExplorerStatus
 from toponav.explore.behaviours import sonar_geometry
-from toponav.explore.motion import normal_move, normal_readings, roomier_side
+from toponav.explore.motion import (
+    follow_constants,
+    next_waypoint,
+    normal_move,
+    normal_readings,
+    roomier_side,
+)
 from toponav.explore.topo_following import FollowPlan, PlanFollowing
 from toponav.explore.topo_params import TopologicalParams
 from toponav.explore.topo_planning import FrontierPlanning
@@ -85,6 +91,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
         self._robot = robot
         self._geometry = sonar_geometry(robot)
         self._follow_params = self.params.follow
+        self._arrive_m = self.params.follow.arrive_tolerance_m
         # The robot's limits as plain floats (its properties are recomputed on every read).
         self._max_speed_mps = robot.max_speed_mps
         self._max_turn_radps = robot.max_turn_rate_radps
@@ -157,7 +164,19 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             )
             readings = (swept, sonar_m, ax, ay)
         else:
-            travel = tk.follow_step_kernel(self._echo, ranges, self._step_consts, theta, u, v)
+            # With the follower's step on the plan (the waypoint search stays in Python:
+            # CPython's hypot); _follow takes it.
+            x, y = pose.x_m, pose.y_m
+            plan = self._plan
+            if plan is None:
+                index, tx, ty, dist = 0, x, y, 0.0
+            else:
+                index, tx, ty, dist = next_waypoint(
+                    plan.path.waypoints_xy_m, plan.index, x, y, self._arrive_m
+                )
+            travel, blocked, v_mps, omega = tk.follow_step_kernel(
+                self._echo, ranges, self._step_consts, theta, u, v, x, y, tx, ty, dist
+            )
         if t >= self._next_sample_s:
             self._sample_growth(grid, obs)
             if t - self._last_growth_s > self.params.stuck_timeout_s:
@@ -168,7 +187,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 )
                 return Command(0.0, 0.0)
         if self._mode == "follow":
-            command = self._follow(grid, obs, travel)
+            command = self._follow(grid, obs, travel, (index, blocked, v_mps, omega))
             if command is not None:
                 return command
         if self._stalled(t):
@@ -308,6 +327,7 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             _TOUCH_TRAVEL_M,
             self._front_span_cells,
             self._front_halfwidth_cells,
+            follow_constants(robot, p.follow),
         )
 
     def _log_odds(self, grid: OccupancyGrid) -> np.ndarray:
