@@ -11,8 +11,19 @@ from hypothesis import strategies as st
 from toponav.explore import graph_nav as gn
 from toponav.explore import topo_kernels as tk
 from toponav.explore.behaviours import sonar_geometry
+from toponav.explore.motion import (
+    FollowParams,
+    NormalMoveParams,
+    follow_constants,
+    follow_outcome,
+    follow_step,
+    next_waypoint,
+    normal_readings,
+    swept_travel_m,
+)
 from toponav.frame import GridFrame
 from toponav.robot import load_robot
+from toponav.types import Pose
 
 ROBOT = load_robot("khepera")
 FREE_THR, OCC_THR = -0.4, 0.4
@@ -89,3 +100,62 @@ def test_exposure_gives_up_only_cells_in_sight():
     assert not ignored[19:23, 25].any()  # behind the wall: no exposure
     assert ignored[:, 25].any()
     assert not ignored[:, :25].any()  # only frontier cells are given up
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_step_kernels_give_what_the_separate_readings_give(seed):
+    rng = np.random.default_rng(seed)
+    geom = sonar_geometry(ROBOT)
+    follow, normal = FollowParams(), NormalMoveParams()
+    res, body_m = 0.01, ROBOT.body_radius_m
+    body = body_m / res
+    span, halfwidth = (0.5 * body, body + 1.0), max(0.7 * body - 0.7071, 0.0)
+    consts = tk.step_constants(
+        geom.cos_a,
+        geom.sin_a,
+        body,
+        res,
+        0.06,
+        geom.range_m,
+        body_m,
+        body_m + follow.block_lateral_margin_m,
+        math.cos(normal.sector_rad),
+        normal.side_distance_m,
+        0.005,
+        span,
+        halfwidth,
+        follow_constants(ROBOT, follow),
+    )
+    lo = np.where(rng.random((60, 60)) < 0.05, 4.0, -4.0)
+    ranges = np.where(rng.random(24) < 0.4, rng.uniform(0.0, 0.15, 24), geom.range_m)
+    u, v, theta = *rng.uniform(20.0, 40.0, 2), float(rng.uniform(-math.pi, math.pi))
+    x, y = u * res, (60 - v) * res  # frame origin (0, 0), 60 rows
+    echo_ref = rng.random(lo.shape) < 0.02
+    echo_a, echo_b = echo_ref.copy(), echo_ref.copy()
+    tk.mark_echoes(echo_ref, ranges, geom.cos_a, geom.sin_a, theta, u, v, body, res, 0.06)
+    # Normal move: the readings, and the strip ahead on the marked echo layer.
+    got = tk.normal_step_kernel(echo_a, lo, ranges, consts, theta, u, v, OCC_THR)
+    readings = normal_readings(ranges, geom, body_m, normal)
+    front = got[1] >= 0.005 and tk.segment_blocked_kernel(
+        lo,
+        echo_ref,
+        OCC_THR,
+        u + span[0] * math.cos(theta),
+        v - span[0] * math.sin(theta),
+        u + span[1] * math.cos(theta),
+        v - span[1] * math.sin(theta),
+        halfwidth,
+    )
+    travel = swept_travel_m(ranges, geom, body_m, follow.block_lateral_margin_m)
+    assert got == (travel, *readings, front)
+    assert np.array_equal(echo_a, echo_ref)
+    # Graph navigation: the swept travel and the follower's step to a waypoint.
+    waypoints = (tuple(rng.uniform(0.1, 0.5, 2)),)
+    index, tx, ty, dist = next_waypoint(waypoints, 0, x, y, follow.arrive_tolerance_m)
+    got = tk.follow_step_kernel(echo_b, ranges, consts, theta, u, v, x, y, tx, ty, dist)
+    pose = Pose(x, y, theta)
+    ref = follow_step(waypoints, 0, pose, ranges, robot=ROBOT, geometry=geom, params=follow)
+    assert got[0] == travel
+    assert (index, *follow_outcome(index, 1, *got[1:])) == ref
+    assert np.array_equal(echo_b, echo_ref)
