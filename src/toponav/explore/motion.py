@@ -5,7 +5,9 @@ only state (which waypoint is next, which way the robot is turning away from an 
 
 - :func:`follow_step` is the paper's "turn to the next node of the graph in the list and move
   directly ahead" (Szabo 3.4): turn in place while the heading error is large, then drive
-  straight with a small proportional correction, node by node.
+  straight with a small proportional correction, node by node. Its parts,
+  :func:`next_waypoint` (Python: CPython's ``hypot``) and the compiled
+  :func:`follow_steer_kernel`, also run inside the topological explorer's per-step kernel.
 - :func:`normal_move` is the paper's *normal move* behaviour: straight ahead "en plein air",
   turning away when the sonars see an obstacle ahead. :func:`normal_readings` takes all it
   reads from the sonars (and the explorer's touching test) in one kernel call per step.
