@@ -200,7 +200,10 @@ class FrontierPlanning:
         # the same blocked raster, so both C-spaces come from one row-distance pass.
         config, join_free = pk.config_free_radii(~passable, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
-        graph = gn.as_simple_graph(topo)
+        # build_graph's graph is simple already (one edge per node pair, no self-loop, a
+        # float ``length_m`` on each), and every reader here goes by node order and edges()
+        # order, which an as_simple_graph copy keeps: no copy needed.
+        graph = topo.graph
         self._graph = topo
         self._decisions += 1
         n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
