@@ -29,9 +29,10 @@ class FrontierPlanning:
 
     def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
         u, v = self._uv(*xy_m)
+        lo = self._log_odds(grid)  # the explorer's one view (and threshold) of this grid
         return int(
             tk.frontier_count_kernel(
-                grid.log_odds,
+                lo,
                 self._echo,
                 self._ignored,
                 u,
@@ -39,7 +40,7 @@ class FrontierPlanning:
                 self._goal_dr,
                 self._goal_dc,
                 grid.model.free_threshold,
-                grid.model.occupied_threshold,
+                self._occupied_threshold,
             )
         )
 
@@ -71,8 +72,9 @@ class FrontierPlanning:
         echoed, so a cell seen through a wall the grid cleared by mistake gets no exposure.
         """
         u, v = self._uv(x_m, y_m)
+        lo = self._log_odds(grid)  # the explorer's one view (and threshold) of this grid
         self._n_given_up += tk.expose_kernel(
-            grid.log_odds,
+            lo,
             self._echo,
             self._exposure_s,
             self._ignored,
@@ -81,7 +83,7 @@ class FrontierPlanning:
             self._near_dr,
             self._near_dc,
             grid.model.free_threshold,
-            grid.model.occupied_threshold,
+            self._occupied_threshold,
             dt_s,
             self.params.give_up_exposure_s,
         )
