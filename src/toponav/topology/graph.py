@@ -320,7 +320,13 @@ def _assemble(  # noqa: PLR0917
     ]
     chain_cells = path_lengths_cells(paths)
     g = nx.Graph()
-    g.add_nodes_from(nodes)
+    # Plain ids, then each node's attributes into its (empty) data dict: the same graph as
+    # add_nodes_from((n, attrs)), whose per-node ``n in graph`` test of the tuple raises and
+    # catches a TypeError.
+    g.add_nodes_from(range(len(nodes)))
+    node_data = g.nodes
+    for n, attrs in nodes:
+        node_data[n].update(attrs)
     edges = []
     for (u, v, _), path, chain in zip(pieces, paths, chain_cells, strict=True):
         path.setflags(write=False)

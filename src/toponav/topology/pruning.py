@@ -236,13 +236,16 @@ def prune_spurs(
 ) -> int:
     """Remove spurs until stable (see the module docstring); returns the number removed."""
     removed = 0
+    # A spur kept in one round is kept in every later one: while it exists its tip, junction
+    # and path stay the same (a merge at its junction replaces it by a new chain).
+    kept: set[int] = set()
     for _ in range(max_rounds):
         spurs = []
         junctions = []
         tips = []
         deg = {n: len(inc) for n, inc in g.incident.items()}
         for eid, (a, b, path) in g.edges.items():
-            if a == b:
+            if a == b or eid in kept:
                 continue
             da, db = deg[a], deg[b]
             if da == 1 and db >= 3:
@@ -260,18 +263,25 @@ def prune_spurs(
         # ``ratio`` times that only runs into a corner or a bump the disc already explains.
         reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0).tolist()
         lengths = path_lengths_cells([path for _, _, _, path in spurs])
-        cut = [
-            (eid, tip)
-            for (eid, tip, _, _), r, length in zip(spurs, reach, lengths, strict=True)
-            if length <= max(prune_length_cells, spur_clearance_ratio * r)
-        ]
+        cut = []
+        for (eid, tip, _, _), r, length in zip(spurs, reach, lengths, strict=True):
+            if length <= max(prune_length_cells, spur_clearance_ratio * r):
+                cut.append((eid, tip))
+            else:
+                kept.add(eid)
         if not cut:
             break
         touched = set()
+        incident = g.incident
         for eid, tip in cut:
-            touched.add(g.other(eid, tip))
-            g.remove_edge(eid)
-            g.remove_node(tip)
+            # g.other, g.remove_edge and g.remove_node, inline (a spur is no self-loop).
+            a, b, _ = g.edges.pop(eid)
+            touched.add(b if a == tip else a)
+            incident[a].remove(eid)
+            incident[b].remove(eid)
+            del g.node_rc[tip]
+            del incident[tip]
+            g.node_ring.discard(tip)
         # The first round looks at every node (chaining can leave a junction with two chains).
         g.merge_degree_two(touched if removed else None)
         removed += len(cut)
