@@ -57,7 +57,20 @@ class FrontierPlanning:
         rr, cc = r + self._goal_dr, c + self._goal_dc
         ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
         rr, cc = rr[ok], cc[ok]
-        hit = self._frontier(grid)[rr, cc]
+        if rr.size == 0:
+            return
+        # The frontier mask of a window around the disc is the grid's inside the disc: a
+        # cell's mark reads its 3 x 3 neighbours, and whether its piece has ``p`` cells is
+        # decided by the piece's cells within ``p - 1`` of it, all ``p + 2`` from the edge.
+        p = self.params.min_frontier_piece_cells
+        margin = max(p, 1) + 2
+        r0, r1 = max(int(rr.min()) - margin, 0), min(int(rr.max()) + margin + 1, frame.rows)
+        c0, c1 = max(int(cc.min()) - margin, 0), min(int(cc.max()) + margin + 1, frame.cols)
+        lo = self._log_odds(grid)[r0:r1, c0:c1]
+        free = lo < grid.model.free_threshold
+        unknown = ~(free | (lo > self._occupied_threshold))
+        window = gn.frontier_mask(free, unknown, self._ignored[r0:r1, c0:c1], min_piece_cells=p)
+        hit = window[rr - r0, cc - c0]
         rr, cc = rr[hit], cc[hit]
         self._visits[rr, cc] += strikes
         stale = self._visits[rr, cc] >= self.params.max_goal_visits
@@ -86,14 +99,6 @@ class FrontierPlanning:
             self._occupied_threshold,
             dt_s,
             self.params.give_up_exposure_s,
-        )
-
-    def _frontier(self, grid: OccupancyGrid):
-        return gn.frontier_mask(
-            grid.free_mask(),
-            grid.unknown_mask(),
-            self._ignored,
-            min_piece_cells=self.params.min_frontier_piece_cells,
         )
 
     # -- planning --------------------------------------------------------------------------------
