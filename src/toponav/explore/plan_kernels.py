@@ -115,6 +115,37 @@ def _footprint_fit_kernel(hdist, half, k):  # pragma: no cover
 
 
 @njit(cache=True)
+def plan_masks_kernel(lo, free_thr, occ_thr, echo, optimistic, cautious):  # noqa: PLR0917  # pragma: no cover
+    """The rasters one plan of the topological explorer starts from, in one pass.
+
+    ``free`` (log-odds below ``free_thr``), ``occupied`` (above ``occ_thr``) and ``unknown``
+    (neither) of the grid; with ``cautious`` every ``echo`` cell is taken out of ``free``
+    and put into ``occupied`` (``unknown`` stays the grid's). ``blocked`` is the complement
+    of ``free`` plus the ``optimistic`` unknown cells. The same booleans as the array
+    expressions of :meth:`toponav.explore.topo_planning.FrontierPlanning._plan_on`.
+    """
+    rows, cols = lo.shape
+    free = np.empty((rows, cols), np.bool_)
+    occupied = np.empty((rows, cols), np.bool_)
+    unknown = np.empty((rows, cols), np.bool_)
+    blocked = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            f = lo[r, c] < free_thr
+            o = lo[r, c] > occ_thr
+            u = not (f or o)
+            if cautious:
+                e = echo[r, c]
+                f = f and not e
+                o = o or e
+            free[r, c] = f
+            occupied[r, c] = o
+            unknown[r, c] = u
+            blocked[r, c] = not (f or (optimistic[r, c] and u))
+    return free, occupied, unknown, blocked
+
+
+@njit(cache=True)
 def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noqa: PLR0917  # pragma: no cover
     """The target choice loop of :func:`toponav.explore.graph_nav.fallback_targets`.
 

@@ -190,22 +190,27 @@ class FrontierPlanning:
         """One graph build + goal choice + A* on the cautious or the bare C-space."""
         from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
 
-        free = grid.free_mask()
-        occupied = grid.occupied_mask()
-        unknown = ~(free | occupied)
         radius = self._config_radius_cells if cautious else self._body_radius_cells
-        if cautious:
-            # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
-            free = free & ~self._echo
-            occupied = occupied | self._echo
-        # Unknown cells just past a re-admitted frontier count as free for the C-space: a
-        # narrow known strip through an opening (sonar cones see little through it) must not
-        # keep the robot out of sonar range of the unexplored space behind it. The sonars
-        # still guard the drive in (a wall there blocks the plan and counts as a visit).
-        passable = free | (self._optimistic & unknown)
-        # The robot joins the graph through ``passable`` with its bare body (_choose_path):
-        # the same blocked raster, so both C-spaces come from one row-distance pass.
-        config, join_free = pk.config_free_radii(~passable, (radius, self._body_radius_cells))
+        # The grid's free, occupied and unknown cells in one pass; cautious: plan on the free
+        # cells minus every cell that echoed (topo_kernels.mark_echoes), which count as
+        # occupied. Unknown cells just past a re-admitted frontier (``_optimistic``) count
+        # as passable for the C-space: a narrow known strip through an opening (sonar cones
+        # see little through it) must not keep the robot out of sonar range of the
+        # unexplored space behind it. The sonars still guard the drive in (a wall there
+        # blocks the plan and counts as a visit).
+        lo = self._log_odds(grid)
+        free, occupied, unknown, blocked = pk.plan_masks_kernel(
+            lo,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            self._echo,
+            self._optimistic,
+            cautious,
+        )
+        # The robot joins the graph through the passable cells (~blocked) with its bare body
+        # (_choose_path): the same blocked raster, so both C-spaces come from one row-distance
+        # pass.
+        config, join_free = pk.config_free_radii(blocked, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         # build_graph's graph is simple already (one edge per node pair, no self-loop, a
         # float ``length_m`` on each), and every reader here goes by node order and edges()
@@ -226,7 +231,7 @@ class FrontierPlanning:
         path = self._choose_path(
             graph,
             frontier=frontier,
-            free=passable,
+            free=~blocked,
             occupied=occupied,
             config=config,
             join_free=join_free,
