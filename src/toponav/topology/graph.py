@@ -269,24 +269,35 @@ def _assemble(  # noqa: PLR0917
     """The simple networkx graph from pruned chains and their split vertices.
 
     Nodes and edges are collected first and added to the graph in one call each, in the
-    order they were made (the graph's node and adjacency order), with the chain lengths of
-    all edges from one kernel call.
+    order they were made (the graph's node and adjacency order), with the node positions of
+    all nodes from one array expression and the chain lengths of all edges from one kernel
+    call. Every path starts at its first node's pixel and ends at its second's (the chains
+    are anchored at their nodes and cut at split nodes), so an edge's straight length comes
+    from its nodes' cells.
     """
     res = frame.resolution_m
-    nodes: list[tuple[int, dict]] = []
+    node_r: list[int] = []
+    node_c: list[int] = []
+    kinds: list[str] = []
     pieces: list[tuple[int, int, NDArray[np.int64]]] = []
     linked: set[tuple[int, int]] = set()
     ids: dict[int, int] = {}
+    incident = cg.incident
     for n in sorted(cg.node_rc):
-        deg = cg.degree(n)
-        kind = "end" if deg <= 1 else ("junction" if deg >= 3 else "split")
+        deg = len(incident[n])
         ids[n] = len(ids)
-        nodes.append(_node(ids[n], cg.node_rc[n], kind, frame))
+        r, c = cg.node_rc[n]
+        node_r.append(int(r))
+        node_c.append(int(c))
+        kinds.append("end" if deg <= 1 else ("junction" if deg >= 3 else "split"))
 
-    def new_split(rc: NDArray[np.int64]) -> int:
-        n = len(nodes)
-        nodes.append(_node(n, tuple(rc), "split", frame))
-        return n
+    def new_splits(rcs: list[list[int]]) -> list[int]:
+        first = len(kinds)
+        for r, c in rcs:
+            node_r.append(r)
+            node_c.append(c)
+            kinds.append("split")
+        return list(range(first, len(kinds)))
 
     def add_piece(u: int, v: int, piece: NDArray[np.int64]) -> None:
         pair = (u, v) if u < v else (v, u)
@@ -299,13 +310,13 @@ def _assemble(  # noqa: PLR0917
         k = max_deviation_index(piece)
         if k < 0:
             return  # no pixel to split at: the existing straight edge already covers it
-        w = new_split(piece[k])
+        w = new_splits([piece[k].tolist()])[0]
         for a, b, part in ((u, w, piece[: k + 1]), (w, v, piece[k:])):
             cuts = split_paths([part], blocked, limit_cells=limit_cells, method=method)[0]
             add_polyline(a, b, part, cuts)
 
     def add_polyline(a: int, b: int, path: NDArray[np.int64], cuts: NDArray[np.int64]) -> None:
-        chain_nodes = [a] + [new_split(path[i]) for i in cuts[1:-1].tolist()] + [b]
+        chain_nodes = [a, *new_splits(path[cuts[1:-1]].tolist()), b]
         bounds = cuts.tolist()
         for j in range(len(bounds) - 1):
             add_piece(chain_nodes[j], chain_nodes[j + 1], path[bounds[j] : bounds[j + 1] + 1])
@@ -319,29 +330,25 @@ def _assemble(  # noqa: PLR0917
         for u, v, piece in pieces
     ]
     chain_cells = path_lengths_cells(paths)
+    # Same as frame.cell_to_world of each node (the same float operations, elementwise).
+    ox, oy = frame.origin_xy_m
+    xs = (ox + (np.array(node_c, dtype=np.int64) + 0.5) * res).tolist()
+    ys = (oy + (frame.rows - np.array(node_r, dtype=np.int64) - 0.5) * res).tolist()
     g = nx.Graph()
     # Plain ids, then each node's attributes into its (empty) data dict: the same graph as
     # add_nodes_from((n, attrs)), whose per-node ``n in graph`` test of the tuple raises and
     # catches a TypeError.
-    g.add_nodes_from(range(len(nodes)))
+    g.add_nodes_from(range(len(kinds)))
     node_data = g.nodes
-    for n, attrs in nodes:
-        node_data[n].update(attrs)
+    for n, (x, y, r, c, kind) in enumerate(zip(xs, ys, node_r, node_c, kinds, strict=True)):
+        node_data[n].update({"x": x, "y": y, "row": r, "col": c, "kind": kind})
     edges = []
     for (u, v, _), path, chain in zip(pieces, paths, chain_cells, strict=True):
         path.setflags(write=False)
-        dr = int(path[-1, 0] - path[0, 0])
-        dc = int(path[-1, 1] - path[0, 1])
+        lo, hi = (u, v) if u < v else (v, u)
+        dr = node_r[hi] - node_r[lo]
+        dc = node_c[hi] - node_c[lo]
         attrs = {"path": path, "length_m": math.hypot(dr, dc) * res, "chain_length_m": chain * res}
         edges.append((u, v, attrs))
     g.add_edges_from(edges)
     return g
-
-
-def _node(n: int, rc: tuple, kind: str, frame: GridFrame) -> tuple[int, dict]:
-    # Same as frame.cell_to_world, without its array overhead (called once per node).
-    r, c = int(rc[0]), int(rc[1])
-    res = frame.resolution_m
-    x = frame.origin_xy_m[0] + (c + 0.5) * res
-    y = frame.origin_xy_m[1] + (frame.rows - r - 0.5) * res
-    return n, {"x": x, "y": y, "row": r, "col": c, "kind": kind}
