@@ -343,7 +343,9 @@ def fallback_targets(
     limit_cells = sense_radius_m / frame.resolution_m
     # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).
-    rows, cols = np.nonzero(rest)
+    # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
+    # costs several times more).
+    rows, cols = np.divmod(np.flatnonzero(rest), rest.shape[1])
     dist, tr, tc = pk.nearest_cell_kernel(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
