@@ -331,6 +331,15 @@ class Chains:
         return np.array(out, np.int64)
 
 
+def _unpadded_cells(flat: NDArray[np.integer], step: int) -> NDArray[np.int64]:
+    """``[row, col]`` in the unpadded raster of flat indices into the 1-padded one."""
+    out = np.empty((flat.shape[0], 2), np.int64)
+    np.floor_divide(flat, step, out=out[:, 0])
+    np.remainder(flat, step, out=out[:, 1])
+    out -= 1
+    return out
+
+
 def chain_skeleton(skeleton: ArrayLike) -> Chains:
     """Split a skeleton into nodes and node-to-node pixel chains (Algorithm 2, corrected).
 
@@ -364,17 +373,17 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
     node_of, apix, aoff, r_from, r_to, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(
         padded.reshape(-1), step
     )
-    node_rc = np.stack([rep // step - 1, rep % step - 1], axis=1).astype(np.int64)
-    rc = np.stack([cpix // step - 1, cpix % step - 1], axis=1).astype(np.int64)
+    node_rc = _unpadded_cells(rep, step)
+    rc = _unpadded_cells(cpix, step)
     bounds = coff.tolist()
     paths = tuple(rc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
-    arc = np.stack([apix // step - 1, apix % step - 1], axis=1).astype(np.int64)
+    arc = _unpadded_cells(apix, step)
     bounds = aoff.tolist()
     anchored = tuple(arc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
     label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
-    a = np.stack([r_from // step - 1, r_from % step - 1], 1).tolist()
-    b = np.stack([r_to // step - 1, r_to % step - 1], 1).tolist()
-    route = {tuple(x): tuple(y) for x, y in zip(a, b, strict=True)}
+    a = _unpadded_cells(r_from, step).T.tolist()
+    b = _unpadded_cells(r_to, step).T.tolist()
+    route = dict(zip(zip(*a), zip(*b), strict=True))
     return Chains(
         node_rc=node_rc.reshape(-1, 2),
         node_kind=kind,
