@@ -383,7 +383,7 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
     label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
     a = _unpadded_cells(r_from, step).T.tolist()
     b = _unpadded_cells(r_to, step).T.tolist()
-    route = dict(zip(zip(*a), zip(*b), strict=True))
+    route = dict(zip(zip(a[0], a[1], strict=True), zip(b[0], b[1], strict=True), strict=True))
     return Chains(
         node_rc=node_rc.reshape(-1, 2),
         node_kind=kind,
