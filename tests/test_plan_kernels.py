@@ -153,3 +153,47 @@ def test_config_free_radii_equal_one_radius_at_a_time():
     radii = (0.0, 2.85, 3.15, 4.5)
     for got, radius in zip(pk.config_free_radii(blocked, radii), radii, strict=True):
         assert np.array_equal(got, pk.config_free_fast(blocked, radius))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.booleans())
+def test_plan_masks_equal_the_array_expressions(seed, cautious):
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 30)), int(rng.integers(1, 30)))
+    lo = rng.choice([-3.0, -1.0, 0.0, 1.0, 3.0], size=shape)
+    echo = rng.random(shape) < 0.1
+    optimistic = rng.random(shape) < 0.2
+    free = lo < -0.5
+    occupied = lo > 0.5
+    unknown = ~(free | occupied)
+    if cautious:
+        free = free & ~echo
+        occupied = occupied | echo
+    blocked = ~(free | (optimistic & unknown))
+    got = pk.plan_masks_kernel(lo, -0.5, 0.5, echo, optimistic, cautious)
+    for a, b in zip(got, (free, occupied, unknown, blocked), strict=True):
+        assert np.array_equal(a, b)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 7))
+def test_frontier_of_a_window_decides_cells_away_from_its_edge(seed, min_piece):
+    # The rule _count_visit relies on: min_piece + 2 cells of margin (or the raster's edge)
+    # make the window's frontier equal the whole raster's.
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(5, 50)), int(rng.integers(5, 50)))
+    state = rng.choice(3, size=shape, p=rng.dirichlet([1, 1, 1]))
+    free, unknown = state == 0, state == 1
+    ignored = rng.random(shape) < 0.05
+    whole = gn.frontier_mask(free, unknown, ignored, min_piece_cells=min_piece)
+    r, c = int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1]))
+    k = int(rng.integers(0, 6))
+    margin = min_piece + 2
+    r0, r1 = max(r - k - margin, 0), min(r + k + margin + 1, shape[0])
+    c0, c1 = max(c - k - margin, 0), min(c + k + margin + 1, shape[1])
+    window = gn.frontier_mask(
+        free[r0:r1, c0:c1], unknown[r0:r1, c0:c1], ignored[r0:r1, c0:c1], min_piece_cells=min_piece
+    )
+    rs, cs = max(r - k, 0), min(r + k + 1, shape[0])
+    qs, qe = max(c - k, 0), min(c + k + 1, shape[1])
+    assert np.array_equal(window[rs - r0 : cs - r0, qs - c0 : qe - c0], whole[rs:cs, qs:qe])
