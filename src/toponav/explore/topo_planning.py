@@ -29,9 +29,10 @@ class FrontierPlanning:
 
     def _frontier_near(self, grid: OccupancyGrid, xy_m: tuple[float, float]) -> int:
         u, v = self._uv(*xy_m)
+        lo = self._log_odds(grid)  # the explorer's one view (and threshold) of this grid
         return int(
             tk.frontier_count_kernel(
-                grid.log_odds,
+                lo,
                 self._echo,
                 self._ignored,
                 u,
@@ -39,7 +40,7 @@ class FrontierPlanning:
                 self._goal_dr,
                 self._goal_dc,
                 grid.model.free_threshold,
-                grid.model.occupied_threshold,
+                self._occupied_threshold,
             )
         )
 
@@ -56,7 +57,20 @@ class FrontierPlanning:
         rr, cc = r + self._goal_dr, c + self._goal_dc
         ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
         rr, cc = rr[ok], cc[ok]
-        hit = self._frontier(grid)[rr, cc]
+        if rr.size == 0:
+            return
+        # The frontier mask of a window around the disc is the grid's inside the disc: a
+        # cell's mark reads its 3 x 3 neighbours, and whether its piece has ``p`` cells is
+        # decided by the piece's cells within ``p - 1`` of it, all ``p + 2`` from the edge.
+        p = self.params.min_frontier_piece_cells
+        margin = max(p, 1) + 2
+        r0, r1 = max(int(rr.min()) - margin, 0), min(int(rr.max()) + margin + 1, frame.rows)
+        c0, c1 = max(int(cc.min()) - margin, 0), min(int(cc.max()) + margin + 1, frame.cols)
+        lo = self._log_odds(grid)[r0:r1, c0:c1]
+        free = lo < grid.model.free_threshold
+        unknown = ~(free | (lo > self._occupied_threshold))
+        window = gn.frontier_mask(free, unknown, self._ignored[r0:r1, c0:c1], min_piece_cells=p)
+        hit = window[rr - r0, cc - c0]
         rr, cc = rr[hit], cc[hit]
         self._visits[rr, cc] += strikes
         stale = self._visits[rr, cc] >= self.params.max_goal_visits
@@ -71,8 +85,9 @@ class FrontierPlanning:
         echoed, so a cell seen through a wall the grid cleared by mistake gets no exposure.
         """
         u, v = self._uv(x_m, y_m)
+        lo = self._log_odds(grid)  # the explorer's one view (and threshold) of this grid
         self._n_given_up += tk.expose_kernel(
-            self._log_odds(grid),
+            lo,
             self._echo,
             self._exposure_s,
             self._ignored,
@@ -81,17 +96,9 @@ class FrontierPlanning:
             self._near_dr,
             self._near_dc,
             grid.model.free_threshold,
-            grid.model.occupied_threshold,
+            self._occupied_threshold,
             dt_s,
             self.params.give_up_exposure_s,
-        )
-
-    def _frontier(self, grid: OccupancyGrid):
-        return gn.frontier_mask(
-            grid.free_mask(),
-            grid.unknown_mask(),
-            self._ignored,
-            min_piece_cells=self.params.min_frontier_piece_cells,
         )
 
     # -- planning --------------------------------------------------------------------------------
@@ -183,24 +190,32 @@ class FrontierPlanning:
         """One graph build + goal choice + A* on the cautious or the bare C-space."""
         from toponav.topology import build_graph  # noqa: PLC0415 - heavy, only when planning
 
-        free = grid.free_mask()
-        occupied = grid.occupied_mask()
-        unknown = ~(free | occupied)
         radius = self._config_radius_cells if cautious else self._body_radius_cells
-        if cautious:
-            # Plan on the free cells minus every cell that echoed (topo_kernels.mark_echoes).
-            free = free & ~self._echo
-            occupied = occupied | self._echo
-        # Unknown cells just past a re-admitted frontier count as free for the C-space: a
-        # narrow known strip through an opening (sonar cones see little through it) must not
-        # keep the robot out of sonar range of the unexplored space behind it. The sonars
-        # still guard the drive in (a wall there blocks the plan and counts as a visit).
-        passable = free | (self._optimistic & unknown)
-        # The robot joins the graph through ``passable`` with its bare body (_choose_path):
-        # the same blocked raster, so both C-spaces come from one row-distance pass.
-        config, join_free = pk.config_free_radii(~passable, (radius, self._body_radius_cells))
+        # The grid's free, occupied and unknown cells in one pass; cautious: plan on the free
+        # cells minus every cell that echoed (topo_kernels.mark_echoes), which count as
+        # occupied. Unknown cells just past a re-admitted frontier (``_optimistic``) count
+        # as passable for the C-space: a narrow known strip through an opening (sonar cones
+        # see little through it) must not keep the robot out of sonar range of the
+        # unexplored space behind it. The sonars still guard the drive in (a wall there
+        # blocks the plan and counts as a visit).
+        lo = self._log_odds(grid)
+        free, occupied, unknown, blocked = pk.plan_masks_kernel(
+            lo,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            self._echo,
+            self._optimistic,
+            cautious,
+        )
+        # The robot joins the graph through the passable cells (~blocked) with its bare body
+        # (_choose_path): the same blocked raster, so both C-spaces come from one row-distance
+        # pass.
+        config, join_free = pk.config_free_radii(blocked, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
-        graph = gn.as_simple_graph(topo)
+        # build_graph's graph is simple already (one edge per node pair, no self-loop, a
+        # float ``length_m`` on each), and every reader here goes by node order and edges()
+        # order, which an as_simple_graph copy keeps: no copy needed.
+        graph = topo.graph
         self._graph = topo
         self._decisions += 1
         n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
@@ -216,7 +231,7 @@ class FrontierPlanning:
         path = self._choose_path(
             graph,
             frontier=frontier,
-            free=passable,
+            free=~blocked,
             occupied=occupied,
             config=config,
             join_free=join_free,
