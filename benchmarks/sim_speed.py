@@ -4,8 +4,9 @@ For each of the five arenas, a seeded random drive (piecewise-constant commands 
 meeting walls) is timed through ``Simulator.step`` (kinematics + collisions + the 24-sonar
 ring, 5 rays a cone, incidence rule on: the khepera profile). Measured in the same run:
 
-- ``ring us``: the numba ring cast alone at the poses of that drive (free-range table of
-  :mod:`toponav.ray_bounds` + exact traversal, as in the simulator; Python call included);
+- ``ring us``: the numba ring cast alone at the poses of that drive (free-range and
+  echo-range tables of :mod:`toponav.ray_bounds` + exact traversal, as in the simulator;
+  Python call included);
 - ``naive us``: a plain numpy ring cast by fixed-step sampling (half-cell steps, no
   incidence rule) at the same poses: the baseline the exact traversal replaces, and which
   slips through wall corners;
@@ -28,7 +29,7 @@ import time
 
 import numpy as np
 
-from toponav.ray_bounds import free_range_table, ring_raster
+from toponav.ray_bounds import range_tables, ring_raster
 from toponav.robot import load_robot
 from toponav.simulator import Simulator
 from toponav.sonar import SonarRing, ring_kernel, surface_normals
@@ -99,9 +100,10 @@ def time_arena(name, steps, repeats, robot):
     ring = SonarRing.from_robot(robot)
     occ = np.ascontiguousarray(world.occupied)
     padded, masks, pad = ring_raster(occ, ring.range_m / res)
-    table = free_range_table(occ, ring.range_m / res)
+    normals = surface_normals(occ)
+    table, echo = range_tables(occ, ring.range_m / res, normals, ring.cos_max_incidence)
     angles = ring.ray_angles().ravel()
-    normals = surface_normals(occ).ravel()
+    normals = normals.ravel()
     geometry = ring.geometry.ravel()
     flat, flat_masks, stride = padded.ravel(), masks.ravel(), padded.shape[1]
     rows = world.frame.rows
@@ -118,7 +120,8 @@ def time_arena(name, steps, repeats, robot):
         t0 = time.process_time()
         for u, v, c, s, th in image:
             ring_kernel(flat, flat_masks, stride, pad, normals, geometry, u, v, c, s, body,
-                        rng_cells, ring.cos_max_incidence, res, noise, out, th, angles, table)
+                        rng_cells, ring.cos_max_incidence, res, noise, out, th, angles, table,
+                        echo)
         ring_times.append((time.process_time() - t0) / len(image))
 
     naive_poses = poses[:: max(1, len(poses) // 1000)]

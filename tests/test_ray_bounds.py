@@ -8,8 +8,9 @@ import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from toponav.ray_bounds import FREE_BINS, _strip_skip, free_range_table, ring_raster
-from toponav.raycast import cast_ray_cell_kernel, first_hit_distance
+from toponav.ray_bounds import FREE_BINS, _strip_skip, free_range_table, range_tables, ring_raster
+from toponav.raycast import cast_ray, cast_ray_cell_kernel, first_hit_distance
+from toponav.sonar import surface_normals
 
 worlds = st.integers(0, 2**32 - 1).map(lambda s: np.random.default_rng(s).random((40, 40)) < 0.08)
 
@@ -91,3 +92,53 @@ def test_free_range_table_is_useful_in_the_open():
     # Beside the left wall (free side at u = 2): rays leaving it are free, rays into it not.
     assert table[30, 2, 0] == 16 * 8
     assert table[30, 2, FREE_BINS // 2] == 0
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    occ=worlds,
+    u=st.floats(0.0, 39.999),
+    v=st.floats(0.0, 39.999),
+    angle=st.floats(-math.pi, math.pi),
+    snap=st.sampled_from(["none", "start", "angle", "both"]),
+)
+def test_echo_range_table_is_a_lower_bound_of_every_echo(occ, u, v, angle, snap):
+    """No ray from a cell within a direction bin gets an echo (the ring's incidence rule)
+    before the echo table says, and the table never claims less than the free table."""
+    if snap in {"start", "both"}:
+        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
+    if snap in {"angle", "both"}:
+        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
+    col, row = math.floor(u), math.floor(v)
+    if occ[row, col]:
+        return
+    cos_max = math.cos(math.radians(22.5))
+    normals = surface_normals(occ)
+    free, echo = range_tables(occ, 15.0, normals, cos_max)
+    assert (echo >= free).all()
+    b = math.floor(angle * FREE_BINS / (2 * math.pi)) & (FREE_BINS - 1)
+    bound = echo[(row * 40 + col) * FREE_BINS + b] / 8
+    du, dv = math.cos(angle), -math.sin(angle)
+    t, nu, nv = cast_ray(occ, u, v, du, dv, 40.0)
+    if t >= 40.0:
+        return
+    if t > 0.0:  # the ring's rule: the normal at the free cell in front of the hit face
+        fu, fv = math.floor(u + t * du + 0.5 * nu), math.floor(v + t * dv + 0.5 * nv)
+        if 0 <= fu < 40 and 0 <= fv < 40 and (normals[0, fv, fu] or normals[1, fv, fu]):
+            nu, nv = float(normals[0, fv, fu]), float(normals[1, fv, fu])
+        if -(du * nu + dv * nv) < cos_max:
+            return  # reflected away: no echo, nothing to bound
+    assert bound <= t
+
+
+def test_echo_range_table_skips_walls_seen_obliquely():
+    occ = _box(60)
+    normals = surface_normals(occ)
+    free, echo = range_tables(occ, 15.0, normals, math.cos(math.radians(22.5)))
+    free = free.reshape(60, 60, FREE_BINS)
+    echo = echo.reshape(60, 60, FREE_BINS)
+    # Beside the left wall: head-on (bin of angle pi) it echoes, along it (60 deg off) not.
+    assert echo[30, 3, FREE_BINS // 2] == free[30, 3, FREE_BINS // 2] < 16
+    oblique = FREE_BINS // 2 + FREE_BINS // 6
+    assert free[30, 3, oblique] < echo[30, 3, oblique]
+    assert range_tables(occ, 15.0)[1].size == 0  # no normals: no echo table

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
-from toponav.ray_bounds import free_range_table, ring_raster
+from toponav.ray_bounds import range_tables, ring_raster
 from toponav.raycast import first_hit_distance
 from toponav.robot import load_robot
 from toponav.sonar import SonarRing, cast_ring, ring_kernel, surface_normals
@@ -192,20 +192,22 @@ def test_ring_is_nearest_echo_of_exact_casts(occ, u, v, theta):
 # A subnormal heading: the centre ray's v component is subnormal (see test_ray_bounds).
 @example(np.random.default_rng(893650).random((40, 40)) < 0.08, 19.0, 4.0, 5e-324)
 def test_ring_with_table_equals_ring_without(occ, u, v, theta):
-    """The free-range table and strip tests only skip work: same ranges bit for bit."""
+    """The range tables and strip tests only skip work: same ranges bit for bit."""
     robot = KHEPERA  # incidence rule on
     ring = SonarRing.from_robot(robot)
     padded, masks, pad = ring_raster(occ, ring.range_m / RES)
     normals = surface_normals(occ)
     noise = np.random.default_rng(0).standard_normal(ring.count) * 0.002
+    free, echo = range_tables(occ, ring.range_m / RES, normals, ring.cos_max_incidence)
+    none = np.zeros(0, np.uint8)
     outs = []
-    for table in (np.zeros(0, np.uint8), free_range_table(occ, ring.range_m / RES)):
+    for table, echo_table in ((none, none), (free, none), (free, echo)):
         out = np.empty(ring.count)
         ring_kernel(
             padded.ravel(), masks.ravel(), padded.shape[1], pad, normals.ravel(),
             ring.geometry.ravel(), u, v, math.cos(theta), math.sin(theta),
             robot.body_radius_m / RES, ring.range_m / RES, ring.cos_max_incidence, RES, noise,
-            out, theta, ring.ray_angles().ravel(), table,
+            out, theta, ring.ray_angles().ravel(), table, echo_table,
         )
         outs.append(out.tobytes())
-    assert outs[0] == outs[1]
+    assert outs[0] == outs[1] == outs[2]

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from toponav.errors import InvalidParameterError
 from toponav.raycast import pad_blocked
 
-__all__ = ["FREE_BINS", "free_range_table", "ring_raster"]
+__all__ = ["FREE_BINS", "free_range_table", "range_tables", "ring_raster"]
 
 #: Extension (cells along the ray) of each strip test beyond the echo bound: covers the
 #: rounding of the traversal's crossing times (~1e-13 cells) many times over.
@@ -130,6 +130,9 @@ _FREE_UNIT = 0.125
 #: Angular inflation (rad) of each direction interval: covers the rounding between a ray's
 #: angle ``theta + mount + offset`` and its rotated unit vector (~1e-15 rad) many times over.
 _FREE_EPS_RAD = 1e-6
+#: Widening (rad) of each incidence window of :func:`_echo_masks`: covers the rounding of
+#: the ring's ``-(du nu + dv nv) < cos`` test (~1e-15) and the bins' own inflation.
+_ECHO_EPS_RAD = 1e-3
 
 
 def _entry_distance(angle: float, box: tuple[float, float, float, float]) -> float:
@@ -203,9 +206,50 @@ def _offset_table(reach_cells: float) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
-def _fill_free_range(padded1, offsets, out):
+def _echo_masks(normals, rows, cols, cos_max_inc):
+    """Per cell of the 1-padded raster, the bins in which an echo could come from in front of it.
+
+    Bit ``b`` of the ``uint64`` is set when a ray of direction bin ``b`` whose hit has this
+    cell in front could pass the incidence rule.
+
+    The ring takes the normal at the free cell in front of the hit face (``normals``, raveled
+    as in :func:`toponav.sonar.ring_kernel`); where that normal is ``(0, 0)`` or the cell is
+    off the raster it falls back to the cell faces, and any direction may pass. Otherwise a
+    ray at world angle ``a`` passes iff ``rho cos(a - phi) >= cos_max_inc`` (``rho``, ``phi``
+    the length and angle of minus the normal in world axes): the bins meeting that window,
+    widened by :data:`_ECHO_EPS_RAD`, are set.
+    """
+    full = np.uint64(0xFFFFFFFFFFFFFFFF)
+    out = np.full((rows + 2, cols + 2), full, np.uint64)
+    n_cells = rows * cols
+    width = 2.0 * math.pi / FREE_BINS
+    for r in range(rows):
+        for c in range(cols):
+            gu = normals[r * cols + c]
+            gv = normals[n_cells + r * cols + c]
+            if gu == 0.0 and gv == 0.0:
+                continue  # the faces decide: any direction may pass
+            # -(du gu + dv gv) with (du, dv) = (cos a, -sin a) is rho cos(a - phi).
+            rho = math.hypot(gu, gv)
+            ratio = cos_max_inc / rho
+            if ratio <= -1.0:
+                continue
+            half = (math.acos(ratio) if ratio < 1.0 else 0.0) + _ECHO_EPS_RAD
+            if half >= math.pi:
+                continue
+            phi = math.atan2(gv, -gu)
+            mask = np.uint64(0)
+            for b in range(math.floor((phi - half) / width), math.floor((phi + half) / width) + 1):
+                mask |= np.uint64(1) << np.uint64(b & (FREE_BINS - 1))
+            out[r + 1, c + 1] = mask
+    return out
+
+
+@njit(cache=True)
+def _fill_free_range(padded1, front_masks, offsets, out, echo):
     rows = padded1.shape[0] - 2
     cols = padded1.shape[1] - 2
+    with_echo = echo.shape[0] > 0
     for r in range(padded1.shape[0]):
         for c in range(padded1.shape[1]):
             if not padded1[r, c]:
@@ -217,6 +261,16 @@ def _fill_free_range(padded1, offsets, out):
                         inner = False
             if inner:
                 continue
+            # Bins in which a hit on this cell could be an echo: its front cell is one of
+            # its 8 neighbours (off the raster: the faces decide, any bin).
+            passing = np.uint64(0)
+            if with_echo:
+                for rr in range(r - 1, r + 2):
+                    for cc in range(c - 1, c + 2):
+                        if rr < 0 or cc < 0 or rr >= rows + 2 or cc >= cols + 2:
+                            passing = np.uint64(0xFFFFFFFFFFFFFFFF)
+                        elif rr != r or cc != c:
+                            passing |= front_masks[rr, cc]
             for i in range(offsets.shape[0]):
                 row = r - 1 - int(offsets[i, 0])
                 col = c - 1 - int(offsets[i, 1])
@@ -225,8 +279,12 @@ def _fill_free_range(padded1, offsets, out):
                 first = int(offsets[i, 2])
                 base = (row * cols + col) * FREE_BINS
                 for m in range(int(offsets[i, 3])):
-                    j = base + ((first + m) & (FREE_BINS - 1))
-                    out[j] = min(out[j], int(offsets[i, 4 + m]))
+                    b = (first + m) & (FREE_BINS - 1)
+                    q = int(offsets[i, 4 + m])
+                    out[base + b] = min(out[base + b], q)
+                    # q == 0: a touch at distance 0 is an echo without the rule.
+                    if with_echo and (q == 0 or (passing >> np.uint64(b)) & np.uint64(1)):
+                        echo[base + b] = min(echo[base + b], q)
 
 
 def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
@@ -253,9 +311,52 @@ def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[
     -------
     ndarray of uint8, shape (rows * cols * FREE_BINS,)
     """
+    return range_tables(blocked, range_cells)[0]
+
+
+def range_tables(
+    blocked: NDArray[np.bool_],
+    range_cells: float,
+    normals: NDArray[np.floating] | None = None,
+    cos_max_incidence: float = -2.0,
+) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    """:func:`free_range_table` and, with the incidence rule, the echo-range table.
+
+    The echo-range table has the same layout and bounds the distance of any *echo* instead:
+    a blocked cell counts only in the bins in which a hit on it could pass the Webots
+    incidence rule of :func:`toponav.sonar.ring_kernel` (normal at the free cell in front of
+    the hit face, one of the cell's 8 neighbours; see :func:`_echo_masks`), and always at
+    distance 0 (no rule there). A ray whose first hit is on any other cell is reflected
+    away, so no echo comes closer than the entry: the ring settles such rays without a
+    traversal, while the free-range entry still says where the traversal may start. Both
+    come from one pass over the blocked cells.
+
+    Parameters
+    ----------
+    blocked : ndarray of bool, shape (rows, cols)
+    range_cells : float
+        Sonar range in cells (at most 30).
+    normals : ndarray, shape (2, rows, cols), optional
+        The :func:`toponav.sonar.surface_normals` field the ring uses; ``None``: no echo table.
+    cos_max_incidence : float
+        Cosine of the incidence limit (``<= -1``: rule off, no echo table).
+
+    Returns
+    -------
+    free, echo : ndarray of uint8, shape (rows * cols * FREE_BINS,)
+        ``echo`` is empty when the rule or the normals are off.
+    """
     reach = float(range_cells) + 1.0
     if reach * 8 > 254:
         raise InvalidParameterError(f"range_cells must be <= 30, got {range_cells}")
     out = np.full(blocked.size * FREE_BINS, math.floor(reach / _FREE_UNIT), np.uint8)
-    _fill_free_range(pad_blocked(blocked), _offset_table(reach), out)
-    return out
+    rows, cols = blocked.shape
+    if normals is not None and cos_max_incidence > -1.0:
+        flat_normals = np.ascontiguousarray(normals, dtype=np.float64).reshape(-1)
+        masks = _echo_masks(flat_normals, rows, cols, float(cos_max_incidence))
+        echo = out.copy()
+    else:
+        masks = np.zeros((1, 1), np.uint64)
+        echo = np.zeros(0, np.uint8)
+    _fill_free_range(pad_blocked(blocked), masks, _offset_table(reach), out, echo)
+    return out, echo

@@ -37,7 +37,8 @@ P_COLS, P_PAD, P_COUNT, P_GEOM_RAYS, P_NORMALS = 11, 12, 13, 14, 15
 P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE = 16, 17, 18, 19, 20
 P_O_OCC, P_O_PADDED, P_O_MASKS = 21, 22, 23
 P_O_ANGLES, P_O_TABLE, P_TABLE_SIZE = 24, 25, 26
-N_PARAMS = 27
+P_O_ECHO, P_ECHO_SIZE = 27, 28
+N_PARAMS = 29
 #: Longest sonar range (cells) for which the free-range table is built (its entries are
 #: bytes and its size grows with the map; longer ranges use the strip tests alone).
 TABLE_MAX_RANGE_CELLS = 30.0
@@ -173,7 +174,7 @@ def _arc_point(x, y, theta, v, omega, tau):  # noqa: PLR0917
 @njit(cache=True, inline="always")
 def step_kernel(  # noqa: PLR0917
     occ, padded, masks, pad, clear, normals, geometry, params, state, v_cmd, omega_cmd, noise,
-    out, ray_angles, free_table,
+    out, ray_angles, free_table, echo_table,
 ):
     """Advance ``state = [x, y, theta, path_m]`` by one step and scan.
 
@@ -250,7 +251,7 @@ def step_kernel(  # noqa: PLR0917
     ring_kernel(
         padded, masks, cols + 2 * pad, pad, normals, geometry, (x - ox) / res,
         rows - (y - oy) / res, math.cos(theta), math.sin(theta), radius, params[P_RANGE],
-        params[P_COSINC], res, noise, out, theta, ray_angles, free_table,
+        params[P_COSINC], res, noise, out, theta, ray_angles, free_table, echo_table,
     )
     return x, y, theta, collided
 
@@ -292,7 +293,9 @@ def packed_step_kernel(buf, v_cmd, omega_cmd, noise_row, out):
     masks = cells[o : o + 2 * n_padded]
     o = int(p[P_O_TABLE])
     free_table = cells[o : o + int(p[P_TABLE_SIZE])]
+    o = int(p[P_O_ECHO])
+    echo_table = cells[o : o + int(p[P_ECHO_SIZE])]
     return step_kernel(
         occ, padded, masks, pad, clear, normals, geometry, p, state, v_cmd, omega_cmd, noise,
-        out, ray_angles, free_table,
+        out, ray_angles, free_table, echo_table,
     )

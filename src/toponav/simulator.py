@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from toponav.errors import InvalidParameterError
+from toponav.ray_bounds import range_tables, ring_raster
 from toponav.robot import RobotSpec, load_robot
 from toponav.sim_kernels import (
     N_PARAMS,
@@ -46,10 +47,12 @@ from toponav.sim_kernels import (
     P_COSINC,
     P_COUNT,
     P_DT,
+    P_ECHO_SIZE,
     P_GEOM_RAYS,
     P_NORMALS,
     P_O_ANGLES,
     P_O_CLEAR,
+    P_O_ECHO,
     P_O_GEOM,
     P_O_MASKS,
     P_O_NOISE,
@@ -74,13 +77,7 @@ from toponav.sim_kernels import (
     disc_is_clear,
     packed_step_kernel,
 )
-from toponav.sonar import (
-    DEFAULT_NORMAL_SIGMA_CELLS,
-    SonarRing,
-    free_range_table,
-    ring_raster,
-    surface_normals,
-)
+from toponav.sonar import DEFAULT_NORMAL_SIGMA_CELLS, SonarRing, surface_normals
 from toponav.types import Command, Observation, Pose
 from toponav.world.core import World
 from toponav.world.reachability import sample_start_pose, validate_start
@@ -231,10 +228,14 @@ class Simulator:
         params[P_NORMALS] = 1.0 if normals.shape[0] == 2 else 0.0
         range_cells = self._ring.range_m / res
         if range_cells <= TABLE_MAX_RANGE_CELLS and occ.size <= TABLE_MAX_CELLS:
-            table = free_range_table(occ, range_cells)
+            use_field = normals.shape[0] == 2
+            table, echo = range_tables(
+                occ, range_cells, normals if use_field else None, self._ring.cos_max_incidence
+            )
         else:
-            table = np.zeros(0, np.uint8)
+            table = echo = np.zeros(0, np.uint8)
         params[P_TABLE_SIZE] = table.size
+        params[P_ECHO_SIZE] = echo.size
         # The float arrays (offsets in words), then the byte arrays (offsets in bytes of the
         # buffer's uint8 view); the float32 normals are widened exactly.
         floats = [
@@ -245,9 +246,9 @@ class Simulator:
         keys = (P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE, P_O_ANGLES)
         for i, key in enumerate(keys):
             params[key] = offsets[i + 1]
-        cells = [occ, padded, masks, table]
+        cells = [occ, padded, masks, table, echo]
         boffsets = 8 * int(offsets[-1]) + np.cumsum([0] + [a.size for a in cells])
-        for i, key in enumerate((P_O_OCC, P_O_PADDED, P_O_MASKS, P_O_TABLE)):
+        for i, key in enumerate((P_O_OCC, P_O_PADDED, P_O_MASKS, P_O_TABLE, P_O_ECHO)):
             params[key] = boffsets[i]
         buf = np.zeros(-(-int(boffsets[-1]) // 8))
         buf[: offsets[-1]] = np.concatenate([a.ravel().astype(np.float64) for a in floats])

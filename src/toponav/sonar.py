@@ -170,7 +170,7 @@ class SonarRing:
 @njit(cache=True)
 def ring_kernel(  # noqa: PLR0917
     flat, masks, stride, pad, normals, geometry, u_c, v_c, cos_th, sin_th, body_cells,
-    range_cells, cos_max_inc, res_m, noise_m, out_m, theta, ray_angles, free_table,
+    range_cells, cos_max_inc, res_m, noise_m, out_m, theta, ray_angles, free_table, echo_table,
 ):
     """Cast the whole ring from a robot centre ``(u_c, v_c)`` (image coords) into ``out_m``.
 
@@ -191,7 +191,10 @@ def ring_kernel(  # noqa: PLR0917
     ``free_table`` is a :func:`free_range_table` of the raster (empty: not used), looked up
     with the ray's world angle ``theta + ray_angles[k, j]`` (within 1e-15 rad of its unit
     vector): a ray whose free distance there already reaches the bound needs nothing else,
-    the others are traversed exactly from there on. Without a table, rays are checked strip
+    the others are traversed exactly from there on. ``echo_table`` (empty: not used; else
+    the echo table of :func:`toponav.ray_bounds.range_tables` for these normals and
+    ``cos_max_inc``) settles more rays the same way: no echo comes closer than its entry
+    (the rule reflects hits on nearer walls away). Without a table, rays are checked strip
     by strip along their major axis (:func:`_strip_skip`):
     most rays meet nothing within the current bound and need no exact traversal; the others
     are traversed exactly, counting without the merge the crossings the strips showed free.
@@ -210,6 +213,7 @@ def ring_kernel(  # noqa: PLR0917
     use_rule = cos_max_inc > -1.0
     use_field = use_rule and normals.shape[0] == 2 * n_cells
     use_table = free_table.shape[0] == n_cells * FREE_BINS
+    settle_table = echo_table if echo_table.shape[0] == free_table.shape[0] else free_table
     bin_scale = FREE_BINS / (2.0 * math.pi)
     for k in range(count):
         g = 2 * n_geom * k  # geometry[k, 0, 0]
@@ -247,9 +251,9 @@ def ring_kernel(  # noqa: PLR0917
                 # short of it the traversal counts its way to t_skip without the merge.
                 angle = theta + ray_angles[(n_geom - 1) * k + j - 1]
                 b = math.floor(angle * bin_scale) & (FREE_BINS - 1)
-                t_skip = free_table[cell_bins + b] * _FREE_UNIT
-                if t_skip >= best + 1e-6:
+                if settle_table[cell_bins + b] * _FREE_UNIT >= best + 1e-6:
                     continue
+                t_skip = free_table[cell_bins + b] * _FREE_UNIT
             else:
                 t_end = best + _STRIP_EPS_T
                 if abs(du) >= abs(dv):
@@ -338,6 +342,6 @@ def cast_ring(
         padded.ravel(), masks.ravel(), padded.shape[1], pad, normals.ravel(),
         ring.geometry.ravel(), u, v, math.cos(pose.theta_rad), math.sin(pose.theta_rad),
         ring.body_radius_m / res, ring.range_m / res, ring.cos_max_incidence, res, noise, out,
-        pose.theta_rad, ring.ray_angles().ravel(), np.zeros(0, np.uint8),
+        pose.theta_rad, ring.ray_angles().ravel(), np.zeros(0, np.uint8), np.zeros(0, np.uint8),
     )
     return out
