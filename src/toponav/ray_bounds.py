@@ -282,9 +282,11 @@ def _fill_free_range(padded1, front_masks, offsets, out, echo):
                     b = (first + m) & (FREE_BINS - 1)
                     q = int(offsets[i, 4 + m])
                     out[base + b] = min(out[base + b], q)
-                    # q == 0: a touch at distance 0 is an echo without the rule.
-                    if with_echo and (q == 0 or (passing >> np.uint64(b)) & np.uint64(1)):
-                        echo[base + b] = min(echo[base + b], q)
+                    if with_echo:
+                        # Branch-free (the bins alternate unpredictably): q where a hit may
+                        # echo, or at distance 0 (no rule there), else past any entry.
+                        skip = 1 - ((passing >> np.uint64(b)) & np.uint64(1))
+                        echo[base + b] = min(echo[base + b], q + 256 * int(skip) * (q > 0))
 
 
 def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
