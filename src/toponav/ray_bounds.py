@@ -1,17 +1,23 @@
 """Ray bounds for the sonar ring: cheap, conservative answers to "what can this ray meet?".
 
 The ring (:mod:`toponav.sonar`) casts 120 rays per scan and most of them meet nothing within
-the current echo bound. Two structures, built once per world, settle those rays without the
+the current echo bound. These structures, built once per world, settle those rays without the
 exact Amanatides-Woo traversal (whose per-cell merge branch is mispredicted often), or let the
 traversal start counting from a distance known to be free:
 
 - :func:`free_range_table`: per cell and direction bin, a lower bound of the distance to the
   first blocked square any ray from that cell in that bin can touch (one byte look-up);
+- with the incidence rule, the echo-range table of :func:`range_tables` (built in the same
+  pass): the same bound counting only the walls a hit on which could pass the rule in that
+  bin. Two thirds of the hits were reflected away; this look-up now settles most of those
+  rays (25-30 % less ring time), and the free-range entry still tells the traversal of
+  the others where to start;
 - :func:`ring_raster` and :func:`_strip_skip`: strip-by-strip tests along a ray's major axis,
-  one mask look-up per cell along (for ranges too long for the table).
+  one mask look-up per cell along (for ranges too long for the tables).
 
-Both are conservative by margins (1e-6 cells, 1e-6 rad) far above the traversal's rounding
-(~1e-13 cells), so the ring's results are the exact traversal's, bit for bit (tested).
+All are conservative by margins (1e-6 cells, 1e-6 rad; 1e-3 rad on the incidence windows)
+far above the traversal's rounding (~1e-13 cells), so the ring's results are the exact
+traversal's, bit for bit (tested).
 """
 
 from __future__ import annotations

@@ -37,12 +37,12 @@ P_COLS, P_PAD, P_COUNT, P_GEOM_RAYS, P_NORMALS = 11, 12, 13, 14, 15
 P_O_STATE, P_O_GEOM, P_O_CLEAR, P_O_NORMALS, P_O_NOISE = 16, 17, 18, 19, 20
 P_O_OCC, P_O_PADDED, P_O_MASKS = 21, 22, 23
 P_O_ANGLES, P_O_TABLE, P_TABLE_SIZE = 24, 25, 26
-P_O_ECHO, P_ECHO_SIZE = 27, 28
+P_O_ECHO, P_ECHO_SIZE = 27, 28  # the echo-range table (size 0: none, rule or normals off)
 N_PARAMS = 29
-#: Longest sonar range (cells) for which the free-range table is built (its entries are
-#: bytes and its size grows with the map; longer ranges use the strip tests alone).
+#: Longest sonar range (cells) for which the range tables are built (their entries are
+#: bytes and their size grows with the map; longer ranges use the strip tests alone).
 TABLE_MAX_RANGE_CELLS = 30.0
-TABLE_MAX_CELLS = 250_000  # 16 MB of table at most
+TABLE_MAX_CELLS = 250_000  # 16 MB per table at most (free-range and echo-range)
 
 
 def clearance_field(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
