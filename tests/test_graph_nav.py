@@ -97,6 +97,30 @@ def test_one_astar_call_finds_the_shortest_goal(seed):
     assert path.length_m == pytest.approx(min(reachable.values()), abs=1e-9)
 
 
+def test_plan_is_one_networkx_astar_call_with_an_admissible_heuristic(monkeypatch):
+    # The A*: networkx's, edge length as weight, a Euclidean heuristic that never
+    # overestimates the remaining length to the super goal.
+    nodes = {0: (0.0, 0.0), 1: (1.0, 0.0), 2: (1.0, 1.0), 3: (2.0, 0.0)}
+    g = _graph(nodes, [(0, 1), (1, 2), (1, 3)])
+    calls = []
+    real = nx.astar_path
+
+    def spy(graph, source, target, heuristic, weight):
+        calls.append(weight)
+        for node in graph:
+            if node != target:
+                remaining = nx.shortest_path_length(graph, node, target, weight=weight)
+                assert heuristic(node, target) <= remaining + 1e-12
+        return real(graph, source, target, heuristic=heuristic, weight=weight)
+
+    monkeypatch.setattr(gn.nx, "astar_path", spy)
+    path = gn.plan_path(g, [(0, 0.0)], (0.0, 0.0), {2: 5, 3: 5})
+    assert calls == ["length_m"]
+    assert path is not None
+    assert path.nodes == (0, 1, 2) or path.nodes == (0, 1, 3)
+    assert path.length_m == pytest.approx(2.0)
+
+
 def test_join_skips_a_nearer_node_behind_a_wall():
     blocked = np.zeros(FRAME.shape, dtype=bool)
     blocked[:, 12] = True  # a wall at x = 1.2..1.3 m

@@ -24,8 +24,6 @@ The paper's navigation step, as plain functions on arrays and networkx graphs:
 from __future__ import annotations
 
 import functools
-import heapq
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -401,28 +399,26 @@ def plan_path(
     extra_goals = extra_goals or {}
     if not start_links or not (goals or extra_goals):
         return None
-    # The search graph: ``graph`` plus the robot, the fallback targets and the super goal, as
-    # plain dicts (``adj[u][v] = length``), with each node's neighbours in the order a
-    # ``graph.copy()`` with those edges added would list them (the order A* pushes its ties).
-    adj: dict = {n: {} for n in graph._adj}  # read only, for speed
-    for u, nbrs in graph._adj.items():
-        for v, d in nbrs.items():
-            if v not in adj[u]:
-                adj[u][v] = adj[v][u] = d["length_m"]
+    # The search graph: ``graph``'s edges plus the robot, the fallback targets and the super
+    # goal, inserted in the order of ``graph.edges()`` and then of the links, so each node lists
+    # its neighbours as a ``graph.copy()`` with those edges added would (the order in which A*
+    # pushes its ties); only ``length_m`` is carried over.
+    search = nx.Graph()
+    search.add_nodes_from(graph)
+    search.add_weighted_edges_from(graph.edges(data="length_m"), weight="length_m")
     xy_of = {n: (a["x"], a["y"]) for n, a in graph.nodes(data=True)}
 
     def link(u: object, v: object, length: float) -> None:
-        adj.setdefault(u, {})[v] = length
-        adj.setdefault(v, {})[u] = length
+        search.add_edge(u, v, length_m=length)
 
     xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
-    adj.setdefault(ROBOT, {})
+    search.add_node(ROBOT)
     for node, dist in start_links:
         link(ROBOT, node, dist)
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         xy_of[target] = (xy[0], xy[1])
-        adj.setdefault(target, {})
+        search.add_node(target)
         for lk in links:
             node, dist = lk[0], lk[1]
             link(target, node, dist)
@@ -437,7 +433,7 @@ def plan_path(
     goal_arr = np.array(goal_xy, dtype=float)
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
     # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
-    names = [n for n in adj if n != SUPER_GOAL]
+    names = [n for n in search if n != SUPER_GOAL]
     pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
     near = np.min(
         np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
@@ -445,14 +441,17 @@ def plan_path(
     )
     heuristic = dict(zip(names, near.tolist(), strict=True))
     heuristic[SUPER_GOAL] = 0.0
-    nodes = _astar(adj, ROBOT, SUPER_GOAL, heuristic)
-    if nodes is None:
+    try:
+        nodes = nx.astar_path(
+            search, ROBOT, SUPER_GOAL, heuristic=lambda u, _goal: heuristic[u], weight="length_m"
+        )
+    except nx.NetworkXNoPath:
         return None
     nodes = nodes[1:-1]  # drop the robot and the super goal
     length = 0.0
     prev = ROBOT
     for node in nodes:
-        length += adj[prev][node]
+        length += search[prev][node]["length_m"]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
@@ -500,41 +499,3 @@ def shortcut_path(
     )
 
 
-def _astar(adj: dict, source: object, target: object, heuristic: dict) -> list | None:
-    """A* on ``adj[u][v] = length`` (Hart, Nilsson and Raphael 1968).
-
-    The loop of ``networkx.astar_path`` (same queue entries, same tie-break by push order),
-    on plain dicts instead of a copied networkx graph; ``None`` when ``target`` is
-    unreachable.
-    """
-    c = itertools.count()
-    queue = [(0.0, next(c), source, 0.0, None)]
-    enqueued: dict = {}
-    explored: dict = {}
-    while queue:
-        _, _, cur, dist, parent = heapq.heappop(queue)
-        if cur == target:
-            path = [cur]
-            node = parent
-            while node is not None:
-                path.append(node)
-                node = explored[node]
-            path.reverse()
-            return path
-        if cur in explored:
-            if explored[cur] is None:
-                continue
-            if enqueued[cur][0] < dist:
-                continue
-        explored[cur] = parent
-        for nbr, cost in adj[cur].items():
-            ncost = dist + cost
-            if nbr in enqueued:
-                if enqueued[nbr][0] <= ncost:
-                    continue
-                h = enqueued[nbr][1]
-            else:
-                h = heuristic[nbr]
-            enqueued[nbr] = (ncost, h)
-            heapq.heappush(queue, (ncost + h, next(c), nbr, ncost, cur))
-    return None
