@@ -22,6 +22,16 @@ def _box(n=100, wall=2):
     return occ
 
 
+def _snapped(u: float, v: float, angle: float, snap: str) -> tuple[float, float, float]:
+    """Move the start to a cell edge or vertex and/or the angle to a bin edge (which include
+    the axes and diagonals): the cases where a bound is most easily off by one."""
+    if snap in {"start", "both"}:
+        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
+    if snap in {"angle", "both"}:
+        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
+    return u, v, angle
+
+
 @settings(max_examples=400, deadline=None)
 @given(
     occ=worlds,
@@ -70,10 +80,7 @@ def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, g
 )
 def test_free_range_table_is_a_lower_bound_of_the_exact_cast(occ, u, v, angle, snap):
     """No ray from a cell within a direction bin meets a wall before the table says."""
-    if snap in {"start", "both"}:  # cell edges and vertices
-        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
-    if snap in {"angle", "both"}:  # bin edges, which include the axes and diagonals
-        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
+    u, v, angle = _snapped(u, v, angle, snap)
     col, row = math.floor(u), math.floor(v)
     if occ[row, col]:
         return
@@ -105,10 +112,7 @@ def test_free_range_table_is_useful_in_the_open():
 def test_echo_range_table_is_a_lower_bound_of_every_echo(occ, u, v, angle, snap):
     """No ray from a cell within a direction bin gets an echo (the ring's incidence rule)
     before the echo table says, and the table never claims less than the free table."""
-    if snap in {"start", "both"}:
-        u, v = math.floor(u * 2) / 2, math.floor(v * 2) / 2
-    if snap in {"angle", "both"}:
-        angle = round(angle / (2 * math.pi / FREE_BINS)) * (2 * math.pi / FREE_BINS)
+    u, v, angle = _snapped(u, v, angle, snap)
     col, row = math.floor(u), math.floor(v)
     if occ[row, col]:
         return

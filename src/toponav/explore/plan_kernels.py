@@ -189,6 +189,23 @@ def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noq
 
 
 @njit(cache=True)
+def summed_area_table(mask):  # pragma: no cover
+    """``table[r, c]`` = number of ``mask`` cells above row ``r`` and left of column ``c``.
+
+    Shape ``(rows + 1, cols + 1)``, int64; the cells of ``[top, bottom) x [left, right)``
+    number ``table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]``.
+    """
+    rows, cols = mask.shape
+    table = np.zeros((rows + 1, cols + 1), np.int64)
+    for r in range(rows):
+        run = 0
+        for c in range(cols):
+            run += mask[r, c]
+            table[r + 1, c + 1] = table[r, c + 1] + run
+    return table
+
+
+@njit(cache=True)
 def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
     """``mask`` cells at offsets ``(dr, dc)`` (a disc of radius ``< k + 1``) around each point.
 
@@ -197,12 +214,7 @@ def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: 
     """
     rows, cols = mask.shape
     counts = np.zeros(r0.shape[0], np.int64)
-    table = np.zeros((rows + 1, cols + 1), np.int64)
-    for r in range(rows):
-        run = 0
-        for c in range(cols):
-            run += mask[r, c]
-            table[r + 1, c + 1] = table[r, c + 1] + run
+    table = summed_area_table(mask)
     for i in range(r0.shape[0]):
         r = r0[i]
         c = c0[i]
@@ -408,12 +420,7 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     out_c = np.full(nq, -1, np.int64)
     # A summed-area table finds the first ring holding a cell (the smallest square around
     # the query with one, by bisection): the rings inside it are empty and are skipped.
-    table = np.zeros((rows + 1, cols + 1), np.int64)
-    for r in range(rows):
-        run = 0
-        for c in range(cols):
-            run += mask[r, c]
-            table[r + 1, c + 1] = table[r, c + 1] + run
+    table = summed_area_table(mask)
     for q in range(nq):
         r0 = rows_q[q]
         c0 = cols_q[q]

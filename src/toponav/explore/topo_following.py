@@ -57,16 +57,7 @@ class PlanFollowing:
             self._to_normal(t)
             return None
         if steer is None:
-            plan.index, command, event = follow_step(
-                plan.path.waypoints_xy_m,
-                plan.index,
-                obs.pose,
-                obs.ranges_m,
-                robot=self._robot,
-                geometry=self._geometry,
-                params=self._follow_params,
-                travel_m=travel_m,
-            )
+            plan.index, command, event = self._follow_step(plan, obs, travel_m)
         else:
             plan.index, blocked, v_mps, omega = steer
             command, event = follow_outcome(
@@ -120,7 +111,14 @@ class PlanFollowing:
         """The first step of a fresh plan (no second replan in the same step)."""
         plan = self._plan
         assert plan is not None
-        plan.index, command, event = follow_step(
+        plan.index, command, event = self._follow_step(plan, obs, travel_m)
+        return command if event == "driving" else Command(0.0, 0.0)
+
+    def _follow_step(
+        self, plan: FollowPlan, obs: Observation, travel_m: float
+    ) -> tuple[int, Command, str]:
+        """:func:`~toponav.explore.motion.follow_step` of ``plan`` from this observation."""
+        return follow_step(
             plan.path.waypoints_xy_m,
             plan.index,
             obs.pose,
@@ -130,7 +128,6 @@ class PlanFollowing:
             params=self._follow_params,
             travel_m=travel_m,
         )
-        return command if event == "driving" else Command(0.0, 0.0)
 
     def _goal_explored(self, grid: OccupancyGrid, plan: FollowPlan) -> bool:
         """True when the goal has (almost) no frontier left near it, seen on the way there.
