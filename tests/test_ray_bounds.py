@@ -22,6 +22,16 @@ def _box(n=100, wall=2):
     return occ
 
 
+# A world, a start and a direction, and which of them to snap to the edges (see _snapped).
+SNAPPED_RAYS = {
+    "occ": worlds,
+    "u": st.floats(0.0, 39.999),
+    "v": st.floats(0.0, 39.999),
+    "angle": st.floats(-math.pi, math.pi),
+    "snap": st.sampled_from(["none", "start", "angle", "both"]),
+}
+
+
 def _snapped(u: float, v: float, angle: float, snap: str) -> tuple[float, float, float]:
     """Move the start to a cell edge or vertex and/or the angle to a bin edge (which include
     the axes and diagonals): the cases where a bound is most easily off by one."""
@@ -71,13 +81,7 @@ def test_strip_skip_never_changes_the_exact_traversal(occ, u, v, angle, t_end, g
 
 
 @settings(max_examples=400, deadline=None)
-@given(
-    occ=worlds,
-    u=st.floats(0.0, 39.999),
-    v=st.floats(0.0, 39.999),
-    angle=st.floats(-math.pi, math.pi),
-    snap=st.sampled_from(["none", "start", "angle", "both"]),
-)
+@given(**SNAPPED_RAYS)
 def test_free_range_table_is_a_lower_bound_of_the_exact_cast(occ, u, v, angle, snap):
     """No ray from a cell within a direction bin meets a wall before the table says."""
     u, v, angle = _snapped(u, v, angle, snap)
@@ -102,13 +106,7 @@ def test_free_range_table_is_useful_in_the_open():
 
 
 @settings(max_examples=400, deadline=None)
-@given(
-    occ=worlds,
-    u=st.floats(0.0, 39.999),
-    v=st.floats(0.0, 39.999),
-    angle=st.floats(-math.pi, math.pi),
-    snap=st.sampled_from(["none", "start", "angle", "both"]),
-)
+@given(**SNAPPED_RAYS)
 def test_echo_range_table_is_a_lower_bound_of_every_echo(occ, u, v, angle, snap):
     """No ray from a cell within a direction bin gets an echo (the ring's incidence rule)
     before the echo table says, and the table never claims less than the free table."""
