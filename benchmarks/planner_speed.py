@@ -223,6 +223,9 @@ def main() -> None:
         print(f"topological whole runs, seeds {args.run_seeds} (real-time factors; "
               "median and worst per arena)")  # fmt: skip
         every_bare = []
+        # One untimed run first: numba compiles (or loads from its cache) the kernels of the
+        # explorer's rarer paths on first use, which is not the run's own cost.
+        run_episode(EpisodeConfig(world=args.arenas.split(",")[0], planner="topological"))
         for arena in args.arenas.split(","):
             runs = [whole_run_rtf(arena, seed) for seed in seeds]
             harness, bare, ceiling, planning = (list(column) for column in zip(*runs, strict=True))
