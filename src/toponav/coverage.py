@@ -72,12 +72,13 @@ def _count_kernel(log_odds, reachable, occupied_truth, free_thr, occ_thr):
     n_bad = 0
     for r in range(rows):
         for c in range(cols):
-            if reachable[r, c]:
-                n_reach += 1
-                value = log_odds[r, c]
-                n_free += value < free_thr
-                n_occ += value > occ_thr
-                n_bad += occupied_truth[r, c]
+            # Branch-free (the compiler vectorises it): reachable cells are scattered.
+            inside = reachable[r, c]
+            value = log_odds[r, c]
+            n_reach += inside
+            n_free += inside & (value < free_thr)
+            n_occ += inside & (value > occ_thr)
+            n_bad += inside & occupied_truth[r, c]
     return n_reach, n_free, n_occ, n_bad
 
 
