@@ -173,24 +173,23 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
     right after it, in the order the pixels to test are found.
     """
     n = img.size
-    n_fg = 0
     codes = np.zeros(n, np.uint8)
-    for f in range(n):
-        if img[f]:
-            n_fg += 1
-            codes[f] = _code(img, f, step)
     stamp = np.zeros(n, np.int32)
-    marked = np.empty(n_fg, np.int64)
-    deleted = np.empty(n_fg, np.int64)
-    # The first pass tests every foreground pixel with NZ <= 6, in raster order.
+    # At most one entry per foreground pixel; the image holds fewer than n.
+    marked = np.empty(n, np.int64)
+    deleted = np.empty(n, np.int64)
+    # The first pass tests every foreground pixel with NZ <= 6, in raster order. The test
+    # reads the codes of the pixel, its north and its west neighbour, all made by then.
     count = 0
     n_marked = 0
     for f in range(n):
-        if img[f] and nz_t[codes[f]] <= 6:
-            count += 1
-            if _marks(codes, f, step, nz_t, z0_t):
-                marked[n_marked] = f
-                n_marked += 1
+        if img[f]:
+            codes[f] = _code(img, f, step)
+            if nz_t[codes[f]] <= 6:
+                count += 1
+                if _marks(codes, f, step, nz_t, z0_t):
+                    marked[n_marked] = f
+                    n_marked += 1
     passes = 0
     while count > 0:
         passes += 1
@@ -227,20 +226,19 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
                             marked[n_marked] = g
                             n_marked += 1
     if guarded:
-        _irreducible(img, step, removable_t)
+        _irreducible(img, codes, step, removable_t)
     return passes
 
 
 @njit(cache=True)
-def _irreducible(img, step, removable_t):
-    """Delete, sequentially, removable pixels (``removable_t``) until none is left."""
+def _irreducible(img, codes, step, removable_t):
+    """Delete, sequentially, removable pixels (``removable_t``) until none is left.
+
+    ``codes`` holds the neighbour code of every foreground pixel and is kept up to date.
+    """
     n = img.size
-    n_sk = 0
-    for f in range(n):
-        if img[f]:
-            n_sk += 1
-    # A pixel is queued at most once at a time, so a ring buffer of n_sk entries suffices.
-    size = max(n_sk, 1)
+    # A pixel is queued at most once at a time, so a ring buffer of n entries suffices.
+    size = n
     queue = np.empty(size, np.int64)
     queued = np.zeros(n, np.bool_)
     head = 0
@@ -256,8 +254,8 @@ def _irreducible(img, step, removable_t):
         queued[f] = False
         if not img[f]:
             continue
-        if removable_t[_code(img, f, step)]:
-            img[f] = 0
+        if removable_t[codes[f]]:
+            _clear(img, codes, f, step)
             for dr in range(-1, 2):
                 for dc in range(-1, 2):
                     g = f + dr * step + dc
