@@ -72,13 +72,30 @@ def path_lengths_cells(paths: list[NDArray[np.int64]]) -> list[float]:
     return _lengths_kernel(allp, offsets).tolist()
 
 
+@njit(cache=True, inline="always")
+def _side_best(mask, fixed, lo, hi, centre, row, off2, best):  # noqa: PLR0917
+    """``best`` lowered to the squared distance of the nearest True of one side of a ring.
+
+    The side is row ``fixed`` (``row``) or column ``fixed``, cells ``lo..hi`` along it;
+    ``centre`` is the query's coordinate along the side, ``off2`` its squared offset across.
+    """
+    for i in range(lo, hi + 1):
+        if mask[fixed, i] if row else mask[i, fixed]:
+            d2 = off2 + (i - centre) * (i - centre)
+            if best < 0 or d2 < best:
+                best = d2
+    return best
+
+
 @njit(cache=True)
 def _ring_distance(mask, rows_q, cols_q, border, cap):
     """Exact distance (cells) from each query cell to the nearest True cell, by square rings.
 
     Every cell of ring ``k`` (Chebyshev distance ``k``) is at least ``k`` away, so the search
     stops once ``k`` exceeds the best distance found (or ``cap``: beyond it, ``inf``); cost
-    O(distance^2) per query.
+    O(distance^2) per query. Squared distances are integers; the one square root at the end
+    gives the same float as the smallest of the cells' roots. A ring reaching outside the
+    raster (with ``border``) has an outside cell straight above, below or beside the query.
     """
     rows, cols = mask.shape
     out = np.empty(rows_q.size, np.float64)
@@ -86,20 +103,32 @@ def _ring_distance(mask, rows_q, cols_q, border, cap):
     for q in range(rows_q.size):
         r0 = rows_q[q]
         c0 = cols_q[q]
-        best = np.inf
+        best = -1  # squared distance; -1: nothing found yet
         k = 0
-        while k <= limit and k <= best:
-            for dr in range(-k, k + 1):
-                step = 1 if dr in (-k, k) else 2 * k
-                for dc in range(-k, k + 1, max(step, 1)):
-                    r = r0 + dr
-                    c = c0 + dc
-                    inside = 0 <= r < rows and 0 <= c < cols
-                    if (inside and mask[r, c]) or (not inside and border):
-                        d = math.sqrt(dr * dr + dc * dc)
-                        best = min(best, d)
+        while k <= limit and (best < 0 or k * k <= best):
+            top = r0 - k
+            bottom = r0 + k
+            left = c0 - k
+            right = c0 + k
+            k2 = k * k
+            outside = top < 0 or bottom >= rows or left < 0 or right >= cols
+            if border and outside and (best < 0 or k2 < best):
+                best = k2
+            c_lo = max(left, 0)
+            c_hi = min(right, cols - 1)
+            if top >= 0:
+                best = _side_best(mask, top, c_lo, c_hi, c0, True, k2, best)
+            if k > 0:
+                if bottom < rows:
+                    best = _side_best(mask, bottom, c_lo, c_hi, c0, True, k2, best)
+                r_lo = max(top + 1, 0)
+                r_hi = min(bottom - 1, rows - 1)
+                if left >= 0:
+                    best = _side_best(mask, left, r_lo, r_hi, r0, False, k2, best)
+                if right < cols:
+                    best = _side_best(mask, right, r_lo, r_hi, r0, False, k2, best)
             k += 1
-        out[q] = best
+        out[q] = np.inf if best < 0 else math.sqrt(best)
     return out
 
 
@@ -216,7 +245,8 @@ class ChainGraph:
             self.remove_edge(e1)
             self.remove_edge(e2)
             self.remove_node(n)
-            self.add_edge(a, b, np.concatenate([p1, p2[1:]]))
+            # Both chains are anchored, so their join runs from a's pixel to b's.
+            self.add_edge(a, b, np.concatenate([p1, p2[1:]]), anchored=True)
             if a == b:
                 self.node_ring.add(a)
 
