@@ -316,8 +316,11 @@ def _assemble(  # noqa: PLR0917
             add_polyline(a, b, part, cuts)
 
     def add_polyline(a: int, b: int, path: NDArray[np.int64], cuts: NDArray[np.int64]) -> None:
-        chain_nodes = [a, *new_splits(path[cuts[1:-1]].tolist()), b]
         bounds = cuts.tolist()
+        if len(bounds) == 2:  # most chains: one straight edge, no split node
+            add_piece(a, b, path[bounds[0] : bounds[1] + 1])
+            return
+        chain_nodes = [a, *new_splits(path[cuts[1:-1]].tolist()), b]
         for j in range(len(bounds) - 1):
             add_piece(chain_nodes[j], chain_nodes[j + 1], path[bounds[j] : bounds[j + 1] + 1])
 
@@ -339,9 +342,11 @@ def _assemble(  # noqa: PLR0917
     # add_nodes_from((n, attrs)), whose per-node ``n in graph`` test of the tuple raises and
     # catches a TypeError.
     g.add_nodes_from(range(len(kinds)))
-    node_data = g.nodes
-    for n, (x, y, r, c, kind) in enumerate(zip(xs, ys, node_r, node_c, kinds, strict=True)):
-        node_data[n].update({"x": x, "y": y, "row": r, "col": c, "kind": kind})
+    # The node data view yields each node's own attribute dict, in node order.
+    for (_, data), x, y, r, c, kind in zip(
+        g.nodes(data=True), xs, ys, node_r, node_c, kinds, strict=True
+    ):
+        data.update({"x": x, "y": y, "row": r, "col": c, "kind": kind})
     edges = []
     for (u, v, _), path, chain in zip(pieces, paths, chain_cells, strict=True):
         path.setflags(write=False)
