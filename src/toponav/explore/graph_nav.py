@@ -402,23 +402,37 @@ def plan_path(
     # The search graph: ``graph``'s edges plus the robot, the fallback targets and the super
     # goal, inserted in the order of ``graph.edges()`` and then of the links, so each node lists
     # its neighbours as a ``graph.copy()`` with those edges added would (the order in which A*
-    # pushes its ties); only ``length_m`` is carried over.
-    search = nx.Graph()
-    search.add_nodes_from(graph)
-    search.add_weighted_edges_from(graph.edges(data="length_m"), weight="length_m")
-    xy_of = {n: (a["x"], a["y"]) for n, a in graph.nodes(data=True)}
+    # pushes its ties); only ``length_m`` is carried over. Written straight into the
+    # dict-of-dicts that networkx documents for subclasses (``_node``, ``_adj``, one shared
+    # data dict per edge): the same structure ``add_weighted_edges_from`` builds, without
+    # its per-edge calls.
+    graph_adj = graph._adj
+    node_attr = graph._node
+    adj: dict = {n: {} for n in graph_adj}
+    seen: set = set()
+    for u, nbrs in graph_adj.items():
+        adj_u = adj[u]
+        for v, stored in nbrs.items():
+            if v not in seen:  # graph.edges() order: each pair once, from its earlier node
+                data = {"length_m": stored.get("length_m")}
+                adj_u[v] = data
+                adj[v][u] = data
+        seen.add(u)
+    xy_of = {n: (a["x"], a["y"]) for n, a in node_attr.items()}
 
     def link(u: object, v: object, length: float) -> None:
-        search.add_edge(u, v, length_m=length)
+        data = {"length_m": length}
+        adj.setdefault(u, {})[v] = data
+        adj.setdefault(v, {})[u] = data
 
     xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
-    search.add_node(ROBOT)
+    adj.setdefault(ROBOT, {})
     for node, dist in start_links:
         link(ROBOT, node, dist)
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         xy_of[target] = (xy[0], xy[1])
-        search.add_node(target)
+        adj.setdefault(target, {})
         for lk in links:
             node, dist = lk[0], lk[1]
             link(target, node, dist)
@@ -430,10 +444,13 @@ def plan_path(
     for goal, count in scores.items():
         link(goal, SUPER_GOAL, unknown_bonus_m * (1.0 - count / top))
         goal_xy.append(xy_of[goal])
+    search = nx.Graph()
+    search._node = {n: {} for n in adj}
+    search._adj = adj
     goal_arr = np.array(goal_xy, dtype=float)
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
     # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
-    names = [n for n in search if n != SUPER_GOAL]
+    names = [n for n in adj if n != SUPER_GOAL]
     pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
     near = np.min(
         np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
@@ -451,7 +468,7 @@ def plan_path(
     length = 0.0
     prev = ROBOT
     for node in nodes:
-        length += search[prev][node]["length_m"]
+        length += adj[prev][node]["length_m"]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
@@ -497,5 +514,3 @@ def shortcut_path(
             sum(math.dist(a, b) for a, b in zip([start_xy_m, *kept[:-1]], kept, strict=True))
         ),
     )
-
-
