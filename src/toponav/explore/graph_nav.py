@@ -166,16 +166,19 @@ def count_in_discs(
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a
-    summed-area table gives the count of the bounding square in O(1); only points whose
-    square holds any cell pay for the exact disc.
+    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a sparse
+    mask is counted cell by cell; otherwise a summed-area table gives the count of the
+    bounding square in O(1), and only points whose square holds any cell pay for the exact
+    disc.
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
     dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
+    mask = np.ascontiguousarray(mask, dtype=np.bool_)
     return pk.count_in_discs_kernel(
-        np.ascontiguousarray(mask, dtype=np.bool_),
+        mask,
+        np.flatnonzero(mask),
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
         math.floor(radius_m / frame.resolution_m),

@@ -206,16 +206,41 @@ def summed_area_table(mask):  # pragma: no cover
 
 
 @njit(cache=True)
-def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """``mask`` cells at offsets ``(dr, dc)`` (a disc of radius ``< k + 1``) around each point.
+def count_in_discs_kernel(mask, cells, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """``mask`` cells at offsets ``(dr, dc)`` (distinct, radius ``< k + 1``) of each point.
 
-    A summed-area table gives the count of the ``(2k + 1)^2`` bounding square first; only
-    points whose square holds a cell pay for the disc.
+    ``cells``: the flat indices of ``mask``'s cells (``np.flatnonzero``). A sparse ``mask``
+    (few cells times few points, as the frontier around the graph's nodes) is counted cell by
+    cell against a stencil of the offsets; otherwise a summed-area table gives the count of
+    the ``(2k + 1)^2`` bounding square first, and only points whose square holds a cell pay
+    for the disc. Both give the same counts.
     """
     rows, cols = mask.shape
-    counts = np.zeros(r0.shape[0], np.int64)
+    n_points = r0.shape[0]
+    counts = np.zeros(n_points, np.int64)
+    n_cells = cells.shape[0]
+    if n_cells * n_points <= rows * cols:
+        cell_r = cells // cols
+        cell_c = cells - cell_r * cols
+        half = 0  # the stencil's half side, from the offsets themselves
+        for j in range(dr.shape[0]):
+            half = max(half, abs(dr[j]), abs(dc[j]))
+        stencil = np.zeros((2 * half + 1, 2 * half + 1), np.bool_)
+        for j in range(dr.shape[0]):
+            stencil[dr[j] + half, dc[j] + half] = True
+        for i in range(n_points):
+            r = r0[i]
+            c = c0[i]
+            n = 0
+            for m in range(n_cells):
+                a = cell_r[m] - r
+                b = cell_c[m] - c
+                if -half <= a <= half and -half <= b <= half and stencil[a + half, b + half]:
+                    n += 1
+            counts[i] = n
+        return counts
     table = summed_area_table(mask)
-    for i in range(r0.shape[0]):
+    for i in range(n_points):
         r = r0[i]
         c = c0[i]
         top = max(r - k, 0)
