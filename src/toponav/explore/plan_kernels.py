@@ -69,22 +69,28 @@ def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
     widths = footprint.sum(axis=1).astype(np.int64)
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
-    half = (widths[rows] - 1) // 2
+    # int16 like the row distances it is compared with (the fit kernel runs ~2x faster on
+    # 16-bit rows than on 64-bit ones); a half-width is at most the radius.
+    half = ((widths[rows] - 1) // 2).astype(np.int16)
     half.setflags(write=False)
     return half, k
 
 
 @njit(cache=True)
 def _row_distance_kernel(blocked):  # pragma: no cover
-    """Distance along the row to the nearest blocked cell or the raster's edge."""
+    """Distance along the row to the nearest blocked cell or the raster's edge (int16).
+
+    Saturated at 32767: only its comparison with footprint half-widths (a few cells) is
+    read, which the saturation keeps, and 16-bit rows make the fit kernel twice as fast.
+    """
     rows, cols = blocked.shape
-    hdist = np.empty((rows, cols), np.int64)
+    hdist = np.empty((rows, cols), np.int16)
     for r in range(rows):
         last = -1  # the column left of the raster is blocked
         for c in range(cols):
             if blocked[r, c]:
                 last = c
-            hdist[r, c] = c - last
+            hdist[r, c] = min(c - last, 32767)
         last = cols
         for c in range(cols - 1, -1, -1):
             if blocked[r, c]:
