@@ -276,10 +276,9 @@ class FrontierPlanning:
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
             config = _reachable_part(config, graph, links, robot_xy, frame)
-        nodes = graph.nodes
-        goal_x = np.array([nodes[n]["x"] for n in goals], dtype=float)
-        goal_y = np.array([nodes[n]["y"] for n in goals], dtype=float)
-        goal_r, goal_c = frame.world_to_cell(goal_x, goal_y)
+        # The goals' positions, from the node arrays (goals keep the node order).
+        goal_xy = xy[[k for k, n in enumerate(ids) if n in goals]]
+        goal_r, goal_c = frame.world_to_cell(goal_xy[:, 0], goal_xy[:, 1])
         covered = pk.mark_discs_kernel(
             frame.rows, frame.cols, goal_r, goal_c, self._goal_dr, self._goal_dc
         )
@@ -294,9 +293,10 @@ class FrontierPlanning:
             min_cells=p.min_goal_cells,
         )
         grid_joins = 0
+        config_blocked = ~config
         for k, (txy, count) in enumerate(targets):
             tlinks = gn.join_candidates(
-                txy, ids, xy, ~config, frame, max_candidates=p.join_candidates
+                txy, ids, xy, config_blocked, frame, max_candidates=p.join_candidates
             )
             if tlinks:
                 extra[("target", k)] = (txy, count, tlinks[:1])
@@ -314,7 +314,7 @@ class FrontierPlanning:
             graph, links, robot_xy, goals, extra_goals=extra, unknown_bonus_m=p.unknown_bonus_m
         )
         if path is not None and p.shortcut_waypoints:
-            path = gn.shortcut_path(path, robot_xy, ~config, frame)
+            path = gn.shortcut_path(path, robot_xy, config_blocked, frame)
         return path
 
 
