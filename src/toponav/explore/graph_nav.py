@@ -232,6 +232,7 @@ def join_candidates(
     *,
     max_candidates: int,
     max_distance_m: float = math.inf,
+    node_uv: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> list[tuple[object, float]]:
     """Nodes a point reaches along a straight line through unblocked cells, nearest first.
 
@@ -239,6 +240,8 @@ def join_candidates(
     is checked by exact grid traversal on ``blocked`` (Amanatides-Woo, via
     :func:`toponav.raycast.segment_is_clear`). Linking to several nodes, not just the nearest,
     lets A* leave towards the goal instead of first driving back to a node behind the robot.
+    ``node_uv``: ``frame.world_to_image`` of all of ``node_xy_m`` when the caller joins several
+    points to the same nodes (converted once, not per call).
 
     Returns
     -------
@@ -250,7 +253,10 @@ def join_candidates(
     d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
     order = np.argsort(d, kind="stable")[:max_candidates]
     u0, v0 = (float(a) for a in frame.world_to_image(xy_m[0], xy_m[1]))
-    u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
+    if node_uv is None:
+        u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
+    else:
+        u1, v1 = node_uv[0][order], node_uv[1][order]
     # The kernel itself: ``blocked`` is a boolean raster and the points are finite.
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     links = []

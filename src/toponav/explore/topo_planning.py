@@ -261,12 +261,13 @@ class FrontierPlanning:
         links: list = []
         # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
         body = self._body_radius_cells
+        uv = frame.world_to_image(xy[:, 0], xy[:, 1])  # for every join_candidates below
         for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
             blocked = blocked_of()
             r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
-                robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates
+                robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates, node_uv=uv
             )
             if links:
                 break
@@ -296,7 +297,7 @@ class FrontierPlanning:
         config_blocked = ~config
         for k, (txy, count) in enumerate(targets):
             tlinks = gn.join_candidates(
-                txy, ids, xy, config_blocked, frame, max_candidates=p.join_candidates
+                txy, ids, xy, config_blocked, frame, max_candidates=p.join_candidates, node_uv=uv
             )
             if tlinks:
                 extra[("target", k)] = (txy, count, tlinks[:1])
