@@ -341,7 +341,7 @@ def fallback_targets(
     list of ((x_m, y_m), cells)
         Target world positions and the size of the frontier piece, largest piece first.
     """
-    rest = frontier & ~covered
+    rest = np.greater(frontier, covered)  # frontier & ~covered in one pass (booleans)
     if not rest.any() or not config_free.any():
         return []
     from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
@@ -352,11 +352,12 @@ def fallback_targets(
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).
     # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
     # costs several times more).
-    rows, cols = np.divmod(np.flatnonzero(rest), rest.shape[1])
+    flat = np.flatnonzero(rest)
+    rows, cols = np.divmod(flat, rest.shape[1])
     dist, tr, tc = pk.nearest_cell_kernel(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
-    lab = labels[rows, cols]
+    lab = labels.ravel()[flat]
     keep = (dist <= limit_cells) & (sizes[lab] >= min_cells)
     rows, cols, lab, dist, tr, tc = (a[keep] for a in (rows, cols, lab, dist, tr, tc))
     order = np.lexsort((dist, lab))
