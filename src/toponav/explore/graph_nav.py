@@ -358,9 +358,10 @@ def fallback_targets(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
     lab = labels.ravel()[flat]
-    keep = (dist <= limit_cells) & (sizes[lab] >= min_cells)
-    rows, cols, lab, dist, tr, tc = (a[keep] for a in (rows, cols, lab, dist, tr, tc))
-    order = np.lexsort((dist, lab))
+    # The candidates (near enough, in a piece big enough) by piece, then distance; ``order``
+    # indexes the full arrays, which the pick kernel reads through it (no filtered copies).
+    keep = np.flatnonzero((dist <= limit_cells) & (sizes[lab] >= min_cells))
+    order = keep[np.lexsort((dist[keep], lab[keep]))]
     # The sight checks of the candidates, nearest first per piece, in one numba pass.
     picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
     targets = []
@@ -505,7 +506,9 @@ def shortcut_path(
     waypoint in straight sight through unblocked cells is the next one; the goal stays last.
     """
     pts = [start_xy_m, *path.waypoints_xy_m]
-    uv = [tuple(float(a) for a in frame.world_to_image(x, y)) for x, y in pts]
+    pts_xy = np.array(pts, dtype=float)
+    us, vs = frame.world_to_image(pts_xy[:, 0], pts_xy[:, 1])  # all points in one conversion
+    uv = list(zip(us.tolist(), vs.tolist(), strict=True))
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     kept = []
     i = 0

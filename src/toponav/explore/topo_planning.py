@@ -262,9 +262,9 @@ class FrontierPlanning:
         # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
         body = self._body_radius_cells
         uv = frame.world_to_image(xy[:, 0], xy[:, 1])  # for every join_candidates below
+        r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
         for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
             blocked = blocked_of()
-            r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
             blocked[r, c] = False
             links = gn.join_candidates(
                 robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates, node_uv=uv
