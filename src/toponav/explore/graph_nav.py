@@ -166,16 +166,19 @@ def count_in_discs(
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a
-    summed-area table gives the count of the bounding square in O(1); only points whose
-    square holds any cell pay for the exact disc.
+    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a sparse
+    mask is counted cell by cell; otherwise a summed-area table gives the count of the
+    bounding square in O(1), and only points whose square holds any cell pay for the exact
+    disc.
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
     dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
+    mask = np.ascontiguousarray(mask, dtype=np.bool_)
     return pk.count_in_discs_kernel(
-        np.ascontiguousarray(mask, dtype=np.bool_),
+        mask,
+        np.flatnonzero(mask),
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
         math.floor(radius_m / frame.resolution_m),
@@ -229,6 +232,7 @@ def join_candidates(
     *,
     max_candidates: int,
     max_distance_m: float = math.inf,
+    node_uv: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> list[tuple[object, float]]:
     """Nodes a point reaches along a straight line through unblocked cells, nearest first.
 
@@ -236,6 +240,8 @@ def join_candidates(
     is checked by exact grid traversal on ``blocked`` (Amanatides-Woo, via
     :func:`toponav.raycast.segment_is_clear`). Linking to several nodes, not just the nearest,
     lets A* leave towards the goal instead of first driving back to a node behind the robot.
+    ``node_uv``: ``frame.world_to_image`` of all of ``node_xy_m`` when the caller joins several
+    points to the same nodes (converted once, not per call).
 
     Returns
     -------
@@ -247,7 +253,10 @@ def join_candidates(
     d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
     order = np.argsort(d, kind="stable")[:max_candidates]
     u0, v0 = (float(a) for a in frame.world_to_image(xy_m[0], xy_m[1]))
-    u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
+    if node_uv is None:
+        u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
+    else:
+        u1, v1 = node_uv[0][order], node_uv[1][order]
     # The kernel itself: ``blocked`` is a boolean raster and the points are finite.
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     links = []
@@ -332,7 +341,7 @@ def fallback_targets(
     list of ((x_m, y_m), cells)
         Target world positions and the size of the frontier piece, largest piece first.
     """
-    rest = frontier & ~covered
+    rest = np.greater(frontier, covered)  # frontier & ~covered in one pass (booleans)
     if not rest.any() or not config_free.any():
         return []
     from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
@@ -343,14 +352,16 @@ def fallback_targets(
     # limit (a cell farther than ``limit_cells`` from C-space gets no target).
     # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
     # costs several times more).
-    rows, cols = np.divmod(np.flatnonzero(rest), rest.shape[1])
+    flat = np.flatnonzero(rest)
+    rows, cols = np.divmod(flat, rest.shape[1])
     dist, tr, tc = pk.nearest_cell_kernel(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
-    lab = labels[rows, cols]
-    keep = (dist <= limit_cells) & (sizes[lab] >= min_cells)
-    rows, cols, lab, dist, tr, tc = (a[keep] for a in (rows, cols, lab, dist, tr, tc))
-    order = np.lexsort((dist, lab))
+    lab = labels.ravel()[flat]
+    # The candidates (near enough, in a piece big enough) by piece, then distance; ``order``
+    # indexes the full arrays, which the pick kernel reads through it (no filtered copies).
+    keep = np.flatnonzero((dist <= limit_cells) & (sizes[lab] >= min_cells))
+    order = keep[np.lexsort((dist[keep], lab[keep]))]
     # The sight checks of the candidates, nearest first per piece, in one numba pass.
     picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
     targets = []
@@ -402,23 +413,37 @@ def plan_path(
     # The search graph: ``graph``'s edges plus the robot, the fallback targets and the super
     # goal, inserted in the order of ``graph.edges()`` and then of the links, so each node lists
     # its neighbours as a ``graph.copy()`` with those edges added would (the order in which A*
-    # pushes its ties); only ``length_m`` is carried over.
-    search = nx.Graph()
-    search.add_nodes_from(graph)
-    search.add_weighted_edges_from(graph.edges(data="length_m"), weight="length_m")
-    xy_of = {n: (a["x"], a["y"]) for n, a in graph.nodes(data=True)}
+    # pushes its ties); only ``length_m`` is carried over. Written straight into the
+    # dict-of-dicts that networkx documents for subclasses (``_node``, ``_adj``, one shared
+    # data dict per edge): the same structure ``add_weighted_edges_from`` builds, without
+    # its per-edge calls.
+    graph_adj = graph._adj
+    node_attr = graph._node
+    adj: dict = {n: {} for n in graph_adj}
+    seen: set = set()
+    for u, nbrs in graph_adj.items():
+        adj_u = adj[u]
+        for v, stored in nbrs.items():
+            if v not in seen:  # graph.edges() order: each pair once, from its earlier node
+                data = {"length_m": stored.get("length_m")}
+                adj_u[v] = data
+                adj[v][u] = data
+        seen.add(u)
+    xy_of = {n: (a["x"], a["y"]) for n, a in node_attr.items()}
 
     def link(u: object, v: object, length: float) -> None:
-        search.add_edge(u, v, length_m=length)
+        data = {"length_m": length}
+        adj.setdefault(u, {})[v] = data
+        adj.setdefault(v, {})[u] = data
 
     xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
-    search.add_node(ROBOT)
+    adj.setdefault(ROBOT, {})
     for node, dist in start_links:
         link(ROBOT, node, dist)
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         xy_of[target] = (xy[0], xy[1])
-        search.add_node(target)
+        adj.setdefault(target, {})
         for lk in links:
             node, dist = lk[0], lk[1]
             link(target, node, dist)
@@ -430,10 +455,13 @@ def plan_path(
     for goal, count in scores.items():
         link(goal, SUPER_GOAL, unknown_bonus_m * (1.0 - count / top))
         goal_xy.append(xy_of[goal])
+    search = nx.Graph()
+    search._node = {n: {} for n in adj}
+    search._adj = adj
     goal_arr = np.array(goal_xy, dtype=float)
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
     # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
-    names = [n for n in search if n != SUPER_GOAL]
+    names = [n for n in adj if n != SUPER_GOAL]
     pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
     near = np.min(
         np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
@@ -451,7 +479,7 @@ def plan_path(
     length = 0.0
     prev = ROBOT
     for node in nodes:
-        length += search[prev][node]["length_m"]
+        length += adj[prev][node]["length_m"]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
@@ -478,7 +506,9 @@ def shortcut_path(
     waypoint in straight sight through unblocked cells is the next one; the goal stays last.
     """
     pts = [start_xy_m, *path.waypoints_xy_m]
-    uv = [tuple(float(a) for a in frame.world_to_image(x, y)) for x, y in pts]
+    pts_xy = np.array(pts, dtype=float)
+    us, vs = frame.world_to_image(pts_xy[:, 0], pts_xy[:, 1])  # all points in one conversion
+    uv = list(zip(us.tolist(), vs.tolist(), strict=True))
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
     kept = []
     i = 0
@@ -497,5 +527,3 @@ def shortcut_path(
             sum(math.dist(a, b) for a, b in zip([start_xy_m, *kept[:-1]], kept, strict=True))
         ),
     )
-
-

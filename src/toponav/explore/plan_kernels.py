@@ -69,22 +69,28 @@ def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
     widths = footprint.sum(axis=1).astype(np.int64)
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
-    half = (widths[rows] - 1) // 2
+    # int16 like the row distances it is compared with (the fit kernel runs ~2x faster on
+    # 16-bit rows than on 64-bit ones); a half-width is at most the radius.
+    half = ((widths[rows] - 1) // 2).astype(np.int16)
     half.setflags(write=False)
     return half, k
 
 
 @njit(cache=True)
 def _row_distance_kernel(blocked):  # pragma: no cover
-    """Distance along the row to the nearest blocked cell or the raster's edge."""
+    """Distance along the row to the nearest blocked cell or the raster's edge (int16).
+
+    Saturated at 32767: only its comparison with footprint half-widths (a few cells) is
+    read, which the saturation keeps, and 16-bit rows make the fit kernel twice as fast.
+    """
     rows, cols = blocked.shape
-    hdist = np.empty((rows, cols), np.int64)
+    hdist = np.empty((rows, cols), np.int16)
     for r in range(rows):
         last = -1  # the column left of the raster is blocked
         for c in range(cols):
             if blocked[r, c]:
                 last = c
-            hdist[r, c] = c - last
+            hdist[r, c] = min(c - last, 32767)
         last = cols
         for c in range(cols - 1, -1, -1):
             if blocked[r, c]:
@@ -206,16 +212,41 @@ def summed_area_table(mask):  # pragma: no cover
 
 
 @njit(cache=True)
-def count_in_discs_kernel(mask, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """``mask`` cells at offsets ``(dr, dc)`` (a disc of radius ``< k + 1``) around each point.
+def count_in_discs_kernel(mask, cells, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
+    """``mask`` cells at offsets ``(dr, dc)`` (distinct, radius ``< k + 1``) of each point.
 
-    A summed-area table gives the count of the ``(2k + 1)^2`` bounding square first; only
-    points whose square holds a cell pay for the disc.
+    ``cells``: the flat indices of ``mask``'s cells (``np.flatnonzero``). A sparse ``mask``
+    (few cells times few points, as the frontier around the graph's nodes) is counted cell by
+    cell against a stencil of the offsets; otherwise a summed-area table gives the count of
+    the ``(2k + 1)^2`` bounding square first, and only points whose square holds a cell pay
+    for the disc. Both give the same counts.
     """
     rows, cols = mask.shape
-    counts = np.zeros(r0.shape[0], np.int64)
+    n_points = r0.shape[0]
+    counts = np.zeros(n_points, np.int64)
+    n_cells = cells.shape[0]
+    if n_cells * n_points <= rows * cols:
+        cell_r = cells // cols
+        cell_c = cells - cell_r * cols
+        half = 0  # the stencil's half side, from the offsets themselves
+        for j in range(dr.shape[0]):
+            half = max(half, abs(dr[j]), abs(dc[j]))
+        stencil = np.zeros((2 * half + 1, 2 * half + 1), np.bool_)
+        for j in range(dr.shape[0]):
+            stencil[dr[j] + half, dc[j] + half] = True
+        for i in range(n_points):
+            r = r0[i]
+            c = c0[i]
+            n = 0
+            for m in range(n_cells):
+                a = cell_r[m] - r
+                b = cell_c[m] - c
+                if -half <= a <= half and -half <= b <= half and stencil[a + half, b + half]:
+                    n += 1
+            counts[i] = n
+        return counts
     table = summed_area_table(mask)
-    for i in range(r0.shape[0]):
+    for i in range(n_points):
         r = r0[i]
         c = c0[i]
         top = max(r - k, 0)
