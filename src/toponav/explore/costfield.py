@@ -180,41 +180,45 @@ def _erode_kernel(free, dr, dc, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def centre_line_move(ir, ic, nr, nc):  # pragma: no cover - compiled
+    """Which boundaries the next step between two cell centres crosses: (row, column).
+
+    The centres lie ``nr`` rows and ``nc`` columns apart and ``ir`` row and ``ic`` column
+    crossings are done; both at once where the segment passes exactly through a cell
+    corner. Amanatides-Woo with the crossings compared in integer units (row boundary ``k`` at
+    ``t = (2k + 1) / (2 nr)``), so no rounding.
+    """
+    lhs = (2 * ir + 1) * nc  # (2 ir + 1) / nr against (2 ic + 1) / nc, without division
+    rhs = (2 * ic + 1) * nr
+    if ic >= nc or (ir < nr and lhs < rhs):
+        return True, False
+    if ir >= nr or rhs < lhs:
+        return False, True
+    return True, True
+
+
+@njit(cache=True)
 def _line_blocked(occupied, r0, c0, r1, c1):  # pragma: no cover - compiled
     """Whether an occupied cell lies on the segment between two cell centres.
 
-    Exact cell traversal (Amanatides-Woo) of the centre-to-centre segment; where it passes
-    exactly through a cell corner both side cells are tested, so diagonal walls do not leak.
+    Where it passes exactly through a cell corner both side cells are tested, so diagonal
+    walls do not leak; the end cell itself is not tested.
     """
-    dr = r1 - r0
-    dc = c1 - c0
-    r = r0
-    c = c0
-    step_r = 1 if dr > 0 else -1
-    step_c = 1 if dc > 0 else -1
-    nr = abs(dr)
-    nc = abs(dc)
-    # Crossings are compared in integer units: row boundary k at t = (2k + 1) / (2 nr).
-    ir = 0
-    ic = 0
+    r, c = r0, c0
+    step_r = 1 if r1 > r0 else -1
+    step_c = 1 if c1 > c0 else -1
+    nr, nc = abs(r1 - r0), abs(c1 - c0)
+    ir = ic = 0
     while ir < nr or ic < nc:
-        # Compare (2 ir + 1) / nr with (2 ic + 1) / nc without division.
-        lhs = (2 * ir + 1) * nc
-        rhs = (2 * ic + 1) * nr
-        if ic >= nc or (ir < nr and lhs < rhs):
+        cross_r, cross_c = centre_line_move(ir, ic, nr, nc)
+        if cross_r and cross_c and (occupied[r + step_r, c] or occupied[r, c + step_c]):
+            return True
+        if cross_r:
             r += step_r
             ir += 1
-        elif ir >= nr or rhs < lhs:
+        if cross_c:
             c += step_c
             ic += 1
-        else:
-            if occupied[r + step_r, c] or occupied[r, c + step_c]:
-                return True
-            r += step_r
-            c += step_c
-            ir += 1
-            ic += 1
-        # The end cell is the one looked at: it may itself be a wall.
         if occupied[r, c] and (r != r1 or c != c1):
             return True
     return False

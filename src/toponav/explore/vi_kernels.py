@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from toponav.explore.costfield import centre_line_move
 from toponav.explore.echo_kernels import mark_echo_cells
 
 
@@ -22,29 +23,18 @@ def clear_in_field(cost, r0, c0, r1, c1):  # pragma: no cover - compiled
     A segment through a cell corner may pass between two blocked cells: configuration space
     already keeps the clearance, as do the diagonal moves of the field itself.
     """
-    dr = r1 - r0
-    dc = c1 - c0
-    r = r0
-    c = c0
-    sr = 1 if dr > 0 else -1
-    sc = 1 if dc > 0 else -1
-    nr = abs(dr)
-    nc = abs(dc)
-    ir = 0
-    ic = 0
+    r, c = r0, c0
+    step_r = 1 if r1 > r0 else -1
+    step_c = 1 if c1 > c0 else -1
+    nr, nc = abs(r1 - r0), abs(c1 - c0)
+    ir = ic = 0
     while ir < nr or ic < nc:
-        lhs = (2 * ir + 1) * nc
-        rhs = (2 * ic + 1) * nr
-        if ic >= nc or (ir < nr and lhs < rhs):
-            r += sr
+        cross_r, cross_c = centre_line_move(ir, ic, nr, nc)
+        if cross_r:
+            r += step_r
             ir += 1
-        elif ir >= nr or rhs < lhs:
-            c += sc
-            ic += 1
-        else:
-            r += sr
-            c += sc
-            ir += 1
+        if cross_c:
+            c += step_c
             ic += 1
         if not np.isfinite(cost[r, c]):
             return False
