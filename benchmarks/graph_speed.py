@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import networkx as nx
@@ -26,6 +25,7 @@ import numpy as np
 from scipy import ndimage
 from skimage.morphology import skeletonize
 
+from _timing import median_time_s
 from toponav.cli.graph import load_map
 from toponav.frame import GridFrame
 from toponav.topology import build_graph, thin
@@ -77,15 +77,6 @@ def plain_skeleton_graph(skel: np.ndarray) -> nx.Graph:
     return g
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
 def explorer_case(repeats: int) -> float:
     """Median build_graph time on what the topological explorer passes every few seconds."""
     from toponav.world.reachability import configuration_free  # noqa: PLC0415
@@ -97,7 +88,9 @@ def explorer_case(repeats: int) -> float:
     unknown = ~known
     config = configuration_free(~free, 0.0285 / world.frame.resolution_m)
     build_graph(config, world.frame, unknown=unknown)
-    return median_time(lambda: build_graph(config, world.frame, unknown=unknown), repeats)
+    return median_time_s(
+        lambda: build_graph(config, world.frame, unknown=unknown), repeats, warm_up=False
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -125,14 +118,16 @@ def main(argv: list[str] | None = None) -> int:
         m = loader()
         free = np.array(m.free, dtype=bool)  # a writable copy: skeletonize needs one
         repeats = 1 if args.quick else (3 if free.size > 1_000_000 else 5)
-        t_thin = median_time(lambda free=free: thin(free), repeats)
-        t_skel = median_time(lambda free=free: skeletonize(free), repeats)
+        t_thin = median_time_s(lambda free=free: thin(free), repeats, warm_up=False)
+        t_skel = median_time_s(lambda free=free: skeletonize(free), repeats, warm_up=False)
         topo = build_graph(free, m.frame, unknown=m.unknown)
-        t_pipe = median_time(
-            lambda free=free, m=m: build_graph(free, m.frame, unknown=m.unknown), repeats
+        t_pipe = median_time_s(
+            lambda free=free, m=m: build_graph(free, m.frame, unknown=m.unknown),
+            repeats,
+            warm_up=False,
         )
-        t_base = median_time(
-            lambda free=free: plain_skeleton_graph(skeletonize(free)), repeats
+        t_base = median_time_s(
+            lambda free=free: plain_skeleton_graph(skeletonize(free)), repeats, warm_up=False
         )
         cells = int(topo.free.sum())
         nodes = topo.n_nodes

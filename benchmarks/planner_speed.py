@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from _timing import median_time_s
 from toponav.experiment.episode import EpisodeConfig, run_episode
 from toponav.explore.costfield import cost_to_unexplored, exact_cost_field
 from toponav.mapping import OccupancyGrid
@@ -37,16 +38,6 @@ from toponav.world import arena_names, load_world
 
 ROBOT = load_robot("khepera")
 PARTIAL_SIM_S = 60.0
-
-
-def median_time_s(fn: Callable[[], Any], repeats: int) -> float:
-    fn()  # compile / warm caches outside the timing
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def grids_for(arena: str) -> dict[str, OccupancyGrid]:
