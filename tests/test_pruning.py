@@ -8,19 +8,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
-from tests.maps_catalogue import EIGHT, check_topology, parse
+from tests.maps_catalogue import CATALOGUE, EIGHT, check_topology, parse
 
 from toponav.frame import GridFrame
 from toponav.topology import build_graph
 from toponav.topology.chaining import chain_skeleton
 from toponav.topology.pruning import (
-    ChainGraph,
+    PrunedChains,
     clearance_cells,
     path_length_cells,
     path_lengths_cells,
-    prune_spurs,
-    prune_unknown,
+    prune_chains,
 )
+from toponav.topology.thinning import thin
 
 FRAME_RES = 0.1
 
@@ -64,24 +64,72 @@ def _spur_tree() -> np.ndarray:
     return skel
 
 
+def _spurs_only(skel: np.ndarray, length_cells: float, **kwargs) -> PrunedChains:
+    return prune_chains(
+        chain_skeleton(skel),
+        np.zeros_like(skel),
+        min_hole_cells=0.0,
+        prune_length_cells=length_cells,
+        spur_clearance_ratio=0.0,
+        **kwargs,
+    )
+
+
+def _check_anchored(p: PrunedChains) -> None:
+    """Every chain runs from its src node's pixel to its dst's; degrees count chain ends."""
+    for i in range(p.n_chains):
+        path = p.path(i)
+        assert tuple(path[0]) == tuple(p.node_rc[p.src[i]])
+        assert tuple(path[-1]) == tuple(p.node_rc[p.dst[i]])
+        assert np.abs(np.diff(path, axis=0)).max(initial=1) == 1  # 8-connected pixels
+    ends = np.bincount(np.concatenate([p.src, p.dst]), minlength=len(p.node_rc))
+    assert np.array_equal(ends, p.degree)
+
+
 def test_spurs_are_pruned_repeatedly_until_stable():
     skel = _spur_tree()
-    g = ChainGraph.from_chains(chain_skeleton(skel))
-    assert len(g.edges) == 5
-    removed = prune_spurs(g, np.zeros_like(skel), prune_length_cells=4.0, spur_clearance_ratio=0.0)
+    assert chain_skeleton(skel).n_chains == 5
+    p = _spurs_only(skel, 4.0)
     # Round 1 removes the fork's spurs, round 2 the branch that became a spur.
-    assert removed == 3
-    assert len(g.edges) == 1
-    ((a, b, path),) = g.edges.values()
-    assert {g.node_rc[a], g.node_rc[b]} == {(5, 1), (5, 30)}
-    assert len(path) == 30  # the two halves of the main line were merged into one chain
+    assert p.n_spurs_removed == 3
+    assert p.n_chains == 1
+    assert {tuple(p.node_rc[p.src[0]]), tuple(p.node_rc[p.dst[0]])} == {(5, 1), (5, 30)}
+    assert len(p.path(0)) == 30  # the two halves of the main line were merged into one chain
+    assert len(p.node_rc) == 2  # the spurs' tips and the merged junctions are gone
+    _check_anchored(p)
 
 
 def test_long_branch_is_kept():
-    skel = _spur_tree()
-    g = ChainGraph.from_chains(chain_skeleton(skel))
-    prune_spurs(g, np.zeros_like(skel), prune_length_cells=0.5, spur_clearance_ratio=0.0)
-    assert len(g.edges) == 5
+    p = _spurs_only(_spur_tree(), 0.5)
+    assert p.n_chains == 5
+    assert p.n_spurs_removed == 0
+    _check_anchored(p)
+
+
+def test_tip_is_cut_back_to_the_first_pixel_beyond_the_margin():
+    skel = np.zeros((5, 40), bool)
+    skel[2, 1:39] = True
+    unknown = np.zeros_like(skel)
+    unknown[:, 35:] = True
+    p = _spurs_only(skel, 0.0, unknown=unknown, margin_cells=4.0)
+    assert p.n_unknown_cuts == 1
+    assert p.n_chains == 1
+    # Column 31 is the first pixel from the old tip (2, 38) at least 4 cells from column 35.
+    assert {tuple(rc) for rc in p.node_rc} == {(2, 1), (2, 31)}
+    assert len(p.path(0)) == 31
+    _check_anchored(p)
+
+
+def test_chains_of_every_catalogue_map_stay_anchored():
+    for case in CATALOGUE:
+        blocked = ~case.free
+        chains = chain_skeleton(thin(case.free))
+        p = prune_chains(
+            chains, blocked, min_hole_cells=4.0, prune_length_cells=3.0, spur_clearance_ratio=2.0
+        )
+        _check_anchored(p)
+        assert np.all(np.diff(p.node_ids) > 0)
+        assert p.n_chains <= chains.n_chains
 
 
 def test_spur_shorter_than_the_corridor_half_width_is_pruned():
@@ -96,8 +144,9 @@ def test_spur_shorter_than_the_corridor_half_width_is_pruned():
         #............................#
         ##############.###############
         ##############################""")
-    raw = build_graph(free, GridFrame(free.shape, FRAME_RES), prune_length_m=0.0,
-                      spur_clearance_ratio=0.0)
+    raw = build_graph(
+        free, GridFrame(free.shape, FRAME_RES), prune_length_m=0.0, spur_clearance_ratio=0.0
+    )
     pruned = build_graph(free, GridFrame(free.shape, FRAME_RES), prune_length_m=0.0)
     assert pruned.n_nodes < raw.n_nodes
     assert sum(1 for _, k in pruned.graph.nodes(data="kind") if k == "junction") == 0
@@ -110,6 +159,7 @@ def test_tips_are_cut_back_from_unknown_space():
     unknown[:, 45:] = True
     frame = GridFrame(free.shape, FRAME_RES)
     topo = build_graph(free & ~unknown, frame, unknown=unknown, unknown_margin_m=0.5)
+
     def d(rc):
         return clearance_cells(unknown, np.array([rc]), border=False)[0]
 
@@ -132,14 +182,16 @@ def test_unknown_pruning_keeps_a_component_alive():
 
 def test_prune_unknown_without_unknown_cells_changes_nothing():
     skel = _spur_tree()
-    g = ChainGraph.from_chains(chain_skeleton(skel))
-    assert prune_unknown(g, np.zeros_like(skel), margin_cells=3.0) == 0
-    assert len(g.edges) == 5
+    p = _spurs_only(skel, 0.0, unknown=np.zeros_like(skel), margin_cells=3.0)
+    assert p.n_unknown_cuts == 0
+    assert p.n_chains == 5
 
 
 @settings(max_examples=80, deadline=None)
-@given(arrays(np.bool_, st.tuples(st.integers(4, 30), st.integers(4, 30)), elements=st.booleans()),
-       st.integers(0, 2))
+@given(
+    arrays(np.bool_, st.tuples(st.integers(4, 30), st.integers(4, 30)), elements=st.booleans()),
+    st.integers(0, 2),
+)
 def test_each_large_enough_component_is_exactly_one_graph_component(free, smooth):
     if smooth:
         free = ndimage.binary_opening(free, iterations=1) | (free & (smooth == 2))
@@ -152,8 +204,10 @@ def test_each_large_enough_component_is_exactly_one_graph_component(free, smooth
 
 
 @settings(max_examples=40, deadline=None)
-@given(arrays(np.bool_, st.tuples(st.integers(4, 24), st.integers(4, 24)), elements=st.booleans()),
-       arrays(np.bool_, st.tuples(st.just(24), st.just(24)), elements=st.booleans()))
+@given(
+    arrays(np.bool_, st.tuples(st.integers(4, 24), st.integers(4, 24)), elements=st.booleans()),
+    arrays(np.bool_, st.tuples(st.just(24), st.just(24)), elements=st.booleans()),
+)
 def test_random_unknown_masks_keep_components_and_free_segments(free, unknown_big):
     unknown = unknown_big[: free.shape[0], : free.shape[1]] & ~free
     topo = build_graph(free, GridFrame(free.shape, FRAME_RES), unknown=unknown)
@@ -177,6 +231,29 @@ def test_loop_around_a_noise_speck_collapses_to_one_chain():
     assert pruned.n_nodes < kept.n_nodes
     check_topology(pruned, free)  # every segment still avoids the speck
     assert not pruned.free[5, 20]
+
+
+def test_loop_rule_keeps_the_shorter_chain_around_a_speck():
+    free = _corridor_with_speck()
+    chains = chain_skeleton(thin(free))
+    kept = prune_chains(
+        chains, ~free, min_hole_cells=0.0, prune_length_cells=0.0, spur_clearance_ratio=0.0
+    )
+    pruned = prune_chains(
+        chains, ~free, min_hole_cells=4.0, prune_length_cells=0.0, spur_clearance_ratio=0.0
+    )
+    assert kept.n_loop_chains_removed == 0
+    assert pruned.n_loop_chains_removed >= 1
+    assert pruned.n_chains < kept.n_chains
+    _check_anchored(pruned)
+
+    # The same nodes stay connected.
+    def components(p):
+        g = nx.MultiGraph(zip(p.src.tolist(), p.dst.tolist(), strict=True))
+        g.add_nodes_from(range(len(p.node_rc)))
+        return nx.number_connected_components(g)
+
+    assert components(pruned) == components(kept)
 
 
 def test_loop_around_a_real_obstacle_is_kept():

@@ -15,7 +15,7 @@ from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.raycast import segment_is_clear
 from toponav.topology import build_graph
-from toponav.topology.splitting import max_deviation_index, split_paths
+from toponav.topology.splitting import max_deviation_index, split_flags, split_index, split_paths
 
 
 def line(points):
@@ -57,7 +57,7 @@ def test_rosin_west_limit_controls_the_number_of_vertices():
     for a, b in itertools.pairwise(cuts):
         p0, p1 = path[a].astype(float), path[b].astype(float)
         d = p1 - p0
-        for q in path[a:b + 1].astype(float):
+        for q in path[a : b + 1].astype(float):
             e = q - p0
             assert abs(e[0] * d[1] - e[1] * d[0]) / np.hypot(*d) <= 1.0 + 1e-9
 
@@ -94,6 +94,29 @@ def test_self_loop_is_always_split():
 def test_max_deviation_index():
     assert max_deviation_index(line([(0, 0), (0, 1)])) == -1
     assert max_deviation_index(line([(0, 0), (0, 5), (5, 5)])) == 5
+    assert max_deviation_index(line([(0, 0), (0, 6)])) == 3  # straight: its middle pixel
+
+
+def test_split_index_works_on_a_slice_of_a_pool():
+    pool = np.concatenate([line([(9, 9), (9, 12)]), line([(0, 0), (0, 5), (5, 5)])])
+    assert split_index(pool[:, 0], pool[:, 1], 4, len(pool) - 1) == 4 + 5
+    assert split_index(pool[:, 0], pool[:, 1], 0, 1) == -1
+
+
+@pytest.mark.parametrize("method", ["rosin-west", "wall-danielsson"])
+def test_flags_over_concatenated_chains_are_the_per_chain_vertices(method):
+    paths = [
+        line([(2, 2), (2, 30), (20, 30)]),
+        line([(5, 5), (30, 20)]),
+        line([(3, 3), (3, 9), (9, 9), (9, 3), (3, 3)]),
+    ]
+    offsets = np.cumsum([0] + [len(p) for p in paths])
+    flags = split_flags(np.concatenate(paths), offsets, OPEN, limit_cells=1.0, method=method)
+    cuts = split_paths(paths, OPEN, limit_cells=1.0, method=method)
+    for i, c in enumerate(cuts):
+        assert np.array_equal(np.flatnonzero(flags[offsets[i] : offsets[i + 1]]), c)
+        assert c[0] == 0
+        assert c[-1] == len(paths[i]) - 1
 
 
 def test_bad_parameters():
@@ -105,10 +128,19 @@ def test_bad_parameters():
 
 
 @settings(max_examples=60, deadline=None)
-@given(arrays(np.bool_, st.tuples(st.integers(3, 30), st.integers(3, 30)), elements=st.booleans()),
-       st.sampled_from(["rosin-west", "wall-danielsson"]), st.floats(0.5, 8.0))
+@given(
+    arrays(np.bool_, st.tuples(st.integers(3, 30), st.integers(3, 30)), elements=st.booleans()),
+    st.sampled_from(["rosin-west", "wall-danielsson"]),
+    st.floats(0.5, 8.0),
+)
 def test_random_maps_every_edge_segment_in_free_space(free, method, limit_cells):
     frame = GridFrame(free.shape, 0.1)
-    topo = build_graph(free, frame, method=method, split_limit_m=limit_cells * 0.1,
-                       prune_length_m=0.0, min_component_m2=0.0)
+    topo = build_graph(
+        free,
+        frame,
+        method=method,
+        split_limit_m=limit_cells * 0.1,
+        prune_length_m=0.0,
+        min_component_m2=0.0,
+    )
     check_topology(topo, free)

@@ -14,6 +14,7 @@ from toponav.cli.graph import load_map
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology import NODE_KINDS, build_graph
+from toponav.topology.graph import _simple_graph
 
 
 @pytest.mark.parametrize("case", CATALOGUE, ids=lambda c: c.name)
@@ -68,6 +69,42 @@ def test_same_input_same_graph():
     b = build_graph(free, GridFrame(free.shape, 0.1))
     assert list(a.graph.nodes(data="row")) == list(b.graph.nodes(data="row"))
     assert list(a.graph.edges) == list(b.graph.edges)
+
+
+def test_graph_is_what_the_networkx_api_builds():
+    # _assemble fills networkx's dicts directly: the same graph, orders and shared edge dicts.
+    for case in CATALOGUE:
+        g = build_graph(case.free, GridFrame(case.free.shape, RESOLUTION_M)).graph
+        ref = nx.Graph()
+        ref.add_nodes_from(g.nodes(data=True))
+        ref.add_edges_from(g.edges(data=True))
+        assert nx.utils.graphs_equal(g, ref)
+        assert list(g.nodes) == list(range(len(g)))
+        assert list(g.nodes(data=True)) == list(ref.nodes(data=True))
+        for u, v, data in g.edges(data=True):
+            assert g.adj[u][v] is g.adj[v][u] is data
+            assert list(data) == ["path", "length_m", "chain_length_m"]
+            assert not data["path"].flags.writeable
+            assert type(data["length_m"]) is float
+
+
+def test_simple_graph_is_the_networkx_api_graph():
+    rng = np.random.default_rng(2)
+    n = 30
+    pairs = {tuple(sorted(p)) for p in rng.integers(0, n, (80, 2)).tolist() if p[0] != p[1]}
+    order = rng.permutation(len(pairs))
+    edges = [(*p, {"w": float(i)}) for i, p in zip(order, sorted(pairs), strict=True)]
+    edges = [(v, u, d) if d["w"] % 2 else (u, v, d) for u, v, d in edges]  # both directions
+    nodes = [{"row": int(i), "kind": "split"} for i in rng.integers(0, 9, n)]
+    g = _simple_graph(nodes, edges)
+    ref = nx.Graph()
+    ref.add_nodes_from(enumerate(nodes))
+    ref.add_edges_from(edges)
+    assert nx.utils.graphs_equal(g, ref)
+    assert list(g.nodes(data=True)) == list(ref.nodes(data=True))
+    assert [list(g.adj[k]) for k in g] == [list(ref.adj[k]) for k in ref]
+    assert list(g.edges(data="w")) == list(ref.edges(data="w"))
+    assert all(g.adj[u][v] is g.adj[v][u] for u, v in g.edges)
 
 
 def test_clearance_shrinks_the_free_space():

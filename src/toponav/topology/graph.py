@@ -20,20 +20,15 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology.chaining import Chains, chain_skeleton
 from toponav.topology.components import label, select_kernel
-from toponav.topology.pruning import (
-    ChainGraph,
-    path_lengths_cells,
-    prune_small_loops,
-    prune_spurs,
-    prune_unknown,
-)
-from toponav.topology.splitting import METHODS, max_deviation_index, split_paths
+from toponav.topology.pruning import PrunedChains, _length_kernel, prune_chains
+from toponav.topology.splitting import METHODS, _split_chain, split_flags, split_index
 from toponav.topology.thinning import thin
 
 NODE_KINDS = ("junction", "end", "split")
@@ -211,18 +206,21 @@ def build_graph(
     t2 = time.perf_counter()
     chains = chain_skeleton(skeleton)
     t3 = time.perf_counter()
-    cg = ChainGraph.from_chains(chains)
-    prune_small_loops(cg, blocked, min_hole_cells=hole_m2 / (res * res) - 1e-9)
-    prune_spurs(cg, blocked, prune_length_cells=prune_m / res, spur_clearance_ratio=ratio)
-    if unknown_arr is not None:
-        prune_unknown(cg, unknown_arr, margin_cells=margin_m / res)
+    pruned = prune_chains(
+        chains,
+        blocked,
+        min_hole_cells=hole_m2 / (res * res) - 1e-9,
+        prune_length_cells=prune_m / res,
+        spur_clearance_ratio=ratio,
+        unknown=unknown_arr,
+        margin_cells=margin_m / res,
+    )
     t4 = time.perf_counter()
-    eids = sorted(cg.edges)
-    vertices = split_paths(
-        [cg.edges[e][2] for e in eids], blocked, limit_cells=limit_m / res, method=method
+    flags = split_flags(
+        pruned.pixels, pruned.offsets, blocked, limit_cells=limit_m / res, method=method
     )
     t5 = time.perf_counter()
-    graph = _assemble(cg, eids, vertices, frame, blocked, limit_m / res, method)
+    graph = _assemble(pruned, flags, frame, blocked, limit_m / res, method)
     t6 = time.perf_counter()
     skeleton.setflags(write=False)
     work = work.copy() if work is free_arr else work
@@ -257,103 +255,252 @@ def build_graph(
     )
 
 
+_KIND_NAMES = ("end", "junction", "split")
+
+
+@njit(cache=True)
+def _emit(out, at, pixels, s, e, forward):  # noqa: PLR0917
+    """``pixels[s:e + 1]`` (reversed unless ``forward``) into ``out[at:]``; returns the end."""
+    for t in range(e - s + 1):
+        i = s + t if forward else e - t
+        out[at, 0] = pixels[i, 0]
+        out[at, 1] = pixels[i, 1]
+        at += 1
+    return at
+
+
+@njit(cache=True)
+def _assemble_kernel(  # noqa: PLR0917
+    node_rc,
+    degree,
+    src,
+    dst,
+    pixels,
+    offsets,
+    flags,
+    blocked,
+    limit_cells,
+    wall_danielsson,
+    res,
+    ox,
+    oy,
+    frame_rows,
+):
+    """Nodes and edges of the simple graph, in the order they are made.
+
+    Each chain (in order) is a polyline between its flagged pixels: its interior vertices
+    become ``split`` nodes, then its pieces become edges in chain order. A piece that is a
+    self-loop or a second edge between the same two nodes is split at its farthest pixel
+    (:func:`split_index`, a new ``split`` node) and each half is split and added again
+    first-half-first (a stack of polylines and pieces); a piece without interior pixel is
+    dropped (the existing straight edge already covers it). Node kinds: 0 end, 1 junction,
+    2 split.
+    """
+    n0 = degree.size
+    n_pix = pixels.shape[0]
+    rows = pixels[:, 0]
+    cols = pixels[:, 1]
+    node_cap = n0 + n_pix + 1
+    node_r = np.empty(node_cap, np.int64)
+    node_c = np.empty(node_cap, np.int64)
+    kind = np.empty(node_cap, np.int8)
+    for n in range(n0):
+        node_r[n] = node_rc[n, 0]
+        node_c[n] = node_rc[n, 1]
+        d = degree[n]
+        kind[n] = 0 if d <= 1 else (1 if d >= 3 else 2)
+    n_nodes = n0
+    edge_cap = src.size + n_pix + 1
+    edge_u = np.empty(edge_cap, np.int64)
+    edge_v = np.empty(edge_cap, np.int64)
+    edge_off = np.zeros(edge_cap + 1, np.int64)
+    length_m = np.empty(edge_cap, np.float64)
+    chain_m = np.empty(edge_cap, np.float64)
+    # Pieces tile their chain with shared end pixels: at most pixels + pieces in all.
+    out = np.empty((2 * n_pix + src.size + 2, 2), np.int64)
+    n_edges = 0
+    linked = {}
+    flags = flags.copy()
+    stack = np.empty((2 * n_pix + 2, 2), np.int64)
+    # Tasks: (0: polyline with its flags set, 1: polyline to split, 2: piece; u, v, s, e).
+    tasks = np.empty((n_pix + 8, 5), np.int64)
+    for ch in range(src.size):
+        tasks[0, 0] = 0
+        tasks[0, 1] = src[ch]
+        tasks[0, 2] = dst[ch]
+        tasks[0, 3] = offsets[ch]
+        tasks[0, 4] = offsets[ch + 1] - 1
+        top = 1
+        while top > 0:
+            top -= 1
+            what = tasks[top, 0]
+            u = tasks[top, 1]
+            v = tasks[top, 2]
+            s = tasks[top, 3]
+            e = tasks[top, 4]
+            if what == 2:
+                lo = min(u, v)
+                hi = max(u, v)
+                key = lo * node_cap + hi
+                if u != v and key not in linked:
+                    linked[key] = True
+                    at = edge_off[n_edges]
+                    end = _emit(out, at, pixels, s, e, u < v)  # from the smaller node id
+                    edge_off[n_edges + 1] = end
+                    edge_u[n_edges] = u
+                    edge_v[n_edges] = v
+                    dr = node_r[hi] - node_r[lo]
+                    dc = node_c[hi] - node_c[lo]
+                    length_m[n_edges] = math.sqrt(dr * dr + dc * dc) * res
+                    chain_m[n_edges] = _length_kernel(out[at:end]) * res
+                    n_edges += 1
+                    continue
+                k = split_index(rows, cols, s, e)
+                if k < 0:
+                    continue
+                w = n_nodes
+                node_r[w] = rows[k]
+                node_c[w] = cols[k]
+                kind[w] = 2
+                n_nodes += 1
+                # The half from w to v below the half from u to w: that one goes first.
+                tasks[top, 0] = 1
+                tasks[top, 1] = w
+                tasks[top, 2] = v
+                tasks[top, 3] = k
+                tasks[top, 4] = e
+                tasks[top + 1, 0] = 1
+                tasks[top + 1, 1] = u
+                tasks[top + 1, 2] = w
+                tasks[top + 1, 3] = s
+                tasks[top + 1, 4] = k
+                top += 2
+                continue
+            if what == 1:
+                flags[s : e + 1] = False
+                _split_chain(blocked, rows, cols, s, e, limit_cells, wall_danielsson, flags, stack)
+            # The polyline's interior vertices become split nodes, then its pieces are
+            # pushed last-first so that they are added in order.
+            first = n_nodes
+            for i in range(s + 1, e):
+                if flags[i]:
+                    node_r[n_nodes] = rows[i]
+                    node_c[n_nodes] = cols[i]
+                    kind[n_nodes] = 2
+                    n_nodes += 1
+            j = n_nodes - first  # index of the last piece
+            b = v
+            i1 = e
+            for i in range(e - 1, s - 1, -1):
+                if i != s and not flags[i]:
+                    continue
+                a = u if i == s else first + j - 1
+                tasks[top, 0] = 2
+                tasks[top, 1] = a
+                tasks[top, 2] = b
+                tasks[top, 3] = i
+                tasks[top, 4] = i1
+                top += 1
+                b = a
+                i1 = i
+                j -= 1
+    # Same as frame.cell_to_world of each node (the same float operations).
+    xs = np.empty(n_nodes, np.float64)
+    ys = np.empty(n_nodes, np.float64)
+    for n in range(n_nodes):
+        xs[n] = ox + (node_c[n] + 0.5) * res
+        ys[n] = oy + ((frame_rows - node_r[n]) - 0.5) * res
+    return (
+        node_r[:n_nodes],
+        node_c[:n_nodes],
+        kind[:n_nodes],
+        xs,
+        ys,
+        edge_u[:n_edges],
+        edge_v[:n_edges],
+        out[: edge_off[n_edges]],
+        edge_off[: n_edges + 1],
+        length_m[:n_edges],
+        chain_m[:n_edges],
+    )
+
+
 def _assemble(  # noqa: PLR0917
-    cg: ChainGraph,
-    eids: list[int],
-    vertices: list[NDArray[np.int64]],
+    pruned: PrunedChains,
+    flags: NDArray[np.bool_],
     frame: GridFrame,
     blocked: NDArray[np.bool_],
     limit_cells: float,
     method: str,
 ) -> nx.Graph:
-    """The simple networkx graph from pruned chains and their split vertices.
+    """The simple networkx graph from pruned chains and their split flags.
 
-    Nodes and edges are collected first and added to the graph in one call each, in the
-    order they were made (the graph's node and adjacency order), with the node positions of
-    all nodes from one array expression and the chain lengths of all edges from one kernel
-    call. Every path starts at its first node's pixel and ends at its second's (the chains
+    The nodes and edges come from one kernel call in the order they were made (the graph's
+    node and adjacency order): the pruned nodes, then per chain its split nodes and its
+    pieces. Every path starts at its first node's pixel and ends at its second's (the chains
     are anchored at their nodes and cut at split nodes), so an edge's straight length comes
-    from its nodes' cells.
+    from its nodes' cells; each edge's ``path`` is a read-only view of one array.
     """
-    res = frame.resolution_m
-    node_r: list[int] = []
-    node_c: list[int] = []
-    kinds: list[str] = []
-    pieces: list[tuple[int, int, NDArray[np.int64]]] = []
-    linked: set[tuple[int, int]] = set()
-    ids: dict[int, int] = {}
-    incident = cg.incident
-    for n in sorted(cg.node_rc):
-        deg = len(incident[n])
-        ids[n] = len(ids)
-        r, c = cg.node_rc[n]
-        node_r.append(int(r))
-        node_c.append(int(c))
-        kinds.append("end" if deg <= 1 else ("junction" if deg >= 3 else "split"))
-
-    def new_splits(rcs: list[list[int]]) -> list[int]:
-        first = len(kinds)
-        for r, c in rcs:
-            node_r.append(r)
-            node_c.append(c)
-            kinds.append("split")
-        return list(range(first, len(kinds)))
-
-    def add_piece(u: int, v: int, piece: NDArray[np.int64]) -> None:
-        pair = (u, v) if u < v else (v, u)
-        if u != v and pair not in linked:
-            linked.add(pair)
-            pieces.append((u, v, piece))
-            return
-        # A self-loop or a second chain between the same nodes: keep it by splitting it at
-        # its farthest pixel (a new ``split`` node), each half verified again.
-        k = max_deviation_index(piece)
-        if k < 0:
-            return  # no pixel to split at: the existing straight edge already covers it
-        w = new_splits([piece[k].tolist()])[0]
-        for a, b, part in ((u, w, piece[: k + 1]), (w, v, piece[k:])):
-            cuts = split_paths([part], blocked, limit_cells=limit_cells, method=method)[0]
-            add_polyline(a, b, part, cuts)
-
-    def add_polyline(a: int, b: int, path: NDArray[np.int64], cuts: NDArray[np.int64]) -> None:
-        bounds = cuts.tolist()
-        if len(bounds) == 2:  # most chains: one straight edge, no split node
-            add_piece(a, b, path[bounds[0] : bounds[1] + 1])
-            return
-        chain_nodes = [a, *new_splits(path[cuts[1:-1]].tolist()), b]
-        for j in range(len(bounds) - 1):
-            add_piece(chain_nodes[j], chain_nodes[j + 1], path[bounds[j] : bounds[j + 1] + 1])
-
-    for e, cuts in zip(eids, vertices, strict=True):
-        a, b, path = cg.edges[e]
-        add_polyline(ids[a], ids[b], path, cuts)
-    # Each edge's path runs from the smaller node id to the other.
-    paths = [
-        np.ascontiguousarray(piece if u < v else piece[::-1], dtype=np.int64)
-        for u, v, piece in pieces
-    ]
-    chain_cells = path_lengths_cells(paths)
-    # Same as frame.cell_to_world of each node (the same float operations, elementwise).
     ox, oy = frame.origin_xy_m
-    xs = (ox + (np.array(node_c, dtype=np.int64) + 0.5) * res).tolist()
-    ys = (oy + (frame.rows - np.array(node_r, dtype=np.int64) - 0.5) * res).tolist()
+    node_r, node_c, kind, xs, ys, us, vs, pix, off, length_m, chain_m = _assemble_kernel(
+        pruned.node_rc,
+        pruned.degree,
+        pruned.src,
+        pruned.dst,
+        pruned.pixels,
+        pruned.offsets,
+        flags,
+        np.ascontiguousarray(blocked, dtype=np.bool_),
+        float(limit_cells),
+        method == "wall-danielsson",
+        float(frame.resolution_m),
+        float(ox),
+        float(oy),
+        int(frame.rows),
+    )
+    pix.setflags(write=False)
+    names = _KIND_NAMES
+    node_data = [
+        {"x": x, "y": y, "row": r, "col": c, "kind": names[k]}
+        for x, y, r, c, k in zip(
+            xs.tolist(),
+            ys.tolist(),
+            node_r.tolist(),
+            node_c.tolist(),
+            kind.tolist(),
+            strict=True,
+        )
+    ]
+    bounds = off.tolist()
+    edges = [
+        (u, v, {"path": pix[i0:i1], "length_m": length, "chain_length_m": chain})
+        for u, v, i0, i1, length, chain in zip(
+            us.tolist(),
+            vs.tolist(),
+            bounds[:-1],
+            bounds[1:],
+            length_m.tolist(),
+            chain_m.tolist(),
+            strict=True,
+        )
+    ]
+    return _simple_graph(node_data, edges)
+
+
+def _simple_graph(node_data: list[dict], edges: list[tuple[int, int, dict]]) -> nx.Graph:
+    """``nx.Graph`` with nodes ``0 .. N - 1`` and the given edges (distinct pairs) in order.
+
+    The graph ``add_nodes_from(enumerate(node_data))`` and ``add_edges_from(edges)`` make
+    (node and adjacency order, one data dict per edge shared by both directions), with
+    networkx's dicts filled directly instead of through their per-item checks.
+    """
     g = nx.Graph()
-    # Plain ids, then each node's attributes into its (empty) data dict: the same graph as
-    # add_nodes_from((n, attrs)), whose per-node ``n in graph`` test of the tuple raises and
-    # catches a TypeError.
-    g.add_nodes_from(range(len(kinds)))
-    # The node data view yields each node's own attribute dict, in node order.
-    for (_, data), x, y, r, c, kind in zip(
-        g.nodes(data=True), xs, ys, node_r, node_c, kinds, strict=True
-    ):
-        data.update({"x": x, "y": y, "row": r, "col": c, "kind": kind})
-    edges = []
-    for (u, v, _), path, chain in zip(pieces, paths, chain_cells, strict=True):
-        path.setflags(write=False)
-        lo, hi = (u, v) if u < v else (v, u)
-        dr = node_r[hi] - node_r[lo]
-        dc = node_c[hi] - node_c[lo]
-        attrs = {"path": path, "length_m": math.hypot(dr, dc) * res, "chain_length_m": chain * res}
-        edges.append((u, v, attrs))
-    g.add_edges_from(edges)
+    g._node.update(enumerate(node_data))
+    adj = g._adj
+    for n in range(len(node_data)):
+        adj[n] = {}
+    for u, v, data in edges:
+        adj[u][v] = data
+        adj[v][u] = data
+    nx._clear_cache(g)
     return g

@@ -24,12 +24,17 @@ re-split, and every final segment is checked against the free space.
 
 Spur and unknown pruning only remove leaf chains, loop pruning only one chain of a loop, and a
 junction node always stays, so pruning never disconnects a graph component nor removes one.
+
+:func:`prune_chains` runs the three rules in one numba kernel on the chain graph held in
+arrays. Their visiting orders are part of the result (the graph's node numbering and edge
+order follow from them): nodes in increasing id, chains in the order they were made, the
+chains at a node in the order they were attached.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -143,231 +148,15 @@ def clearance_cells(
     """
     q = np.asarray(query_rc, dtype=np.int64).reshape(-1, 2)
     cap = int(min(math.ceil(cap_cells), 2**62)) if math.isfinite(cap_cells) else 2**62
-    d = _ring_distance(np.ascontiguousarray(mask, dtype=np.bool_),
-                       np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1]), border, cap)
+    d = _ring_distance(
+        np.ascontiguousarray(mask, dtype=np.bool_),
+        np.ascontiguousarray(q[:, 0]),
+        np.ascontiguousarray(q[:, 1]),
+        border,
+        cap,
+    )
     d[d > cap_cells] = np.inf
     return d
-
-
-@dataclass
-class ChainGraph:
-    """Mutable working graph of chains; private to the topology package's pipeline.
-
-    ``paths[e]`` always starts at ``node_rc[src[e]]`` and ends at ``node_rc[dst[e]]``.
-    """
-
-    node_rc: dict[int, tuple[int, int]]
-    node_ring: set[int]
-    edges: dict[int, list] = field(default_factory=dict)  # eid -> [src, dst, path]
-    incident: dict[int, list[int]] = field(default_factory=dict)
-    next_id: int = 0
-
-    @classmethod
-    def from_chains(cls, chains) -> ChainGraph:
-        """Working copy of :class:`toponav.topology.chaining.Chains`, paths end at node pixels."""
-        rc = {i: (r, c) for i, (r, c) in enumerate(chains.node_rc.tolist())}
-        ring = {i for i, k in enumerate(chains.node_kind.tolist()) if k == 2}
-        g = cls(node_rc=rc, node_ring=ring)
-        for i in rc:
-            g.incident[i] = []
-        if chains.anchored_paths is not None:
-            # Routed by the chaining kernel already.
-            for a, b, path in zip(
-                chains.src.tolist(), chains.dst.tolist(), chains.anchored_paths, strict=True
-            ):
-                g.add_edge(a, b, path, anchored=True)
-            return g
-        for a, b, raw in zip(chains.src.tolist(), chains.dst.tolist(), chains.paths, strict=True):
-            # Route the chain's ends through their junction clusters to the node pixels
-            # (the routes end at the nodes' own pixels, so the path is anchored).
-            r0, c0 = int(raw[0, 0]), int(raw[0, 1])
-            r1, c1 = int(raw[-1, 0]), int(raw[-1, 1])
-            path = raw
-            if (r0, c0) != rc[a] or (r1, c1) != rc[b]:
-                head = chains.route_to_node(r0, c0)
-                tail = chains.route_to_node(r1, c1)
-                path = np.concatenate([head[::-1], raw[1:-1], tail])
-            g.add_edge(a, b, path, anchored=True)
-        return g
-
-    def add_edge(self, a: int, b: int, path: NDArray[np.int64], *, anchored: bool = False) -> None:
-        """Add a chain, anchoring its ends at the node pixels (``anchored``: they are)."""
-        if not anchored:
-            ra = self.node_rc[a]
-            rb = self.node_rc[b]
-            if (int(path[0, 0]), int(path[0, 1])) != ra:
-                path = np.concatenate([np.array([ra], np.int64), path])
-            if (int(path[-1, 0]), int(path[-1, 1])) != rb:
-                path = np.concatenate([path, np.array([rb], np.int64)])
-        eid = self.next_id
-        self.next_id += 1
-        self.edges[eid] = [a, b, path]
-        self.incident[a].append(eid)
-        self.incident[b].append(eid)
-
-    def remove_edge(self, eid: int) -> None:
-        """Remove a chain (its end nodes stay)."""
-        a, b, _ = self.edges.pop(eid)
-        self.incident[a].remove(eid)
-        self.incident[b].remove(eid)
-
-    def degree(self, n: int) -> int:
-        """Number of chain ends at a node (a self-loop counts twice)."""
-        return len(self.incident[n])
-
-    def remove_node(self, n: int) -> None:
-        """Remove a node without chains."""
-        del self.node_rc[n]
-        del self.incident[n]
-        self.node_ring.discard(n)
-
-    def oriented(self, eid: int, start: int) -> NDArray[np.int64]:
-        """Path of a chain read from node ``start``."""
-        a, _, path = self.edges[eid]
-        return path if a == start else path[::-1]
-
-    def merge_degree_two(self, candidates: set[int] | None = None) -> None:
-        """Join the two chains of every node with exactly two distinct chains.
-
-        Only ``candidates`` (default: every node) are looked at; a merge can only create a
-        new degree-2 node at the far ends, which are not degree 2 themselves after it.
-        """
-        todo = sorted(self.node_rc) if candidates is None else sorted(candidates)
-        for n in todo:
-            inc = self.incident.get(n)
-            if inc is None or len(inc) != 2 or inc[0] == inc[1]:
-                continue
-            e1, e2 = inc
-            p1 = self.oriented(e1, n)[::-1]  # ... -> n
-            p2 = self.oriented(e2, n)  # n -> ...
-            a = self.other(e1, n)
-            b = self.other(e2, n)
-            self.remove_edge(e1)
-            self.remove_edge(e2)
-            self.remove_node(n)
-            # Both chains are anchored, so their join runs from a's pixel to b's.
-            self.add_edge(a, b, np.concatenate([p1, p2[1:]]), anchored=True)
-            if a == b:
-                self.node_ring.add(a)
-
-    def other(self, eid: int, n: int) -> int:
-        """The end of chain ``eid`` that is not ``n`` (``n`` for a self-loop)."""
-        a, b, _ = self.edges[eid]
-        return b if a == n else a
-
-
-def prune_spurs(
-    g: ChainGraph,
-    blocked: NDArray[np.bool_],
-    *,
-    prune_length_cells: float,
-    spur_clearance_ratio: float,
-    max_rounds: int = 100,
-) -> int:
-    """Remove spurs until stable (see the module docstring); returns the number removed."""
-    removed = 0
-    # A spur kept in one round is kept in every later one: while it exists its tip, junction
-    # and path stay the same (a merge at its junction replaces it by a new chain).
-    kept: set[int] = set()
-    for _ in range(max_rounds):
-        spurs = []
-        junctions = []
-        tips = []
-        deg = {n: len(inc) for n, inc in g.incident.items()}
-        for eid, (a, b, path) in g.edges.items():
-            if a == b or eid in kept:
-                continue
-            da, db = deg[a], deg[b]
-            if da == 1 and db >= 3:
-                spurs.append((eid, a, b, path))
-                junctions.append(g.node_rc[b])
-                tips.append(g.node_rc[a])
-            elif db == 1 and da >= 3:
-                spurs.append((eid, b, a, path))
-                junctions.append(g.node_rc[a])
-                tips.append(g.node_rc[b])
-        if not spurs:
-            break
-        half = clearance_cells(blocked, np.array(junctions + tips), border=True)
-        # How far the junction's disc reaches beyond the tip's: a spur no longer than
-        # ``ratio`` times that only runs into a corner or a bump the disc already explains.
-        reach = np.maximum(half[: len(spurs)] - half[len(spurs) :], 0.0).tolist()
-        lengths = path_lengths_cells([path for _, _, _, path in spurs])
-        cut = []
-        for (eid, tip, _, _), r, length in zip(spurs, reach, lengths, strict=True):
-            if length <= max(prune_length_cells, spur_clearance_ratio * r):
-                cut.append((eid, tip))
-            else:
-                kept.add(eid)
-        if not cut:
-            break
-        touched = set()
-        incident = g.incident
-        for eid, tip in cut:
-            # g.other, g.remove_edge and g.remove_node, inline (a spur is no self-loop).
-            a, b, _ = g.edges.pop(eid)
-            touched.add(b if a == tip else a)
-            incident[a].remove(eid)
-            incident[b].remove(eid)
-            del g.node_rc[tip]
-            del incident[tip]
-            g.node_ring.discard(tip)
-        # The first round looks at every node (chaining can leave a junction with two chains).
-        g.merge_degree_two(touched if removed else None)
-        removed += len(cut)
-    return removed
-
-
-def prune_unknown(
-    g: ChainGraph, unknown: NDArray[np.bool_], *, margin_cells: float, max_rounds: int = 100
-) -> int:
-    """Cut leaf chains back from unknown cells (see the module docstring); returns cuts made."""
-    if not unknown.any():
-        return 0
-    changes = 0
-    cap = margin_cells + 1.0
-    for _ in range(max_rounds):
-        changed = False
-        leaves = [n for n, inc in g.incident.items() if len(inc) == 1]
-        if leaves:
-            tip_rc = np.array([g.node_rc[n] for n in leaves], np.int64)
-            near = clearance_cells(unknown, tip_rc, border=False, cap_cells=cap) < margin_cells
-            leaves = [n for n, close in zip(leaves, near.tolist(), strict=True) if close]
-        for tip in leaves:
-            inc = g.incident.get(tip)
-            if inc is None or len(inc) != 1:
-                continue
-            eid = inc[0]
-            base = g.other(eid, tip)
-            if base == tip:
-                continue
-            path = g.oriented(eid, tip)
-            dist = clearance_cells(unknown, path, border=False, cap_cells=cap)
-            far = np.flatnonzero(dist >= margin_cells)
-            changed = True
-            changes += 1
-            g.remove_edge(eid)
-            if len(far):
-                # Move the tip node back to the first pixel far enough from unknown.
-                k = int(far[0])
-                g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
-                if k < len(path) - 1:
-                    g.add_edge(tip, base, path[k:])
-                elif g.degree(base) == 0:
-                    g.remove_node(base)  # the tip moved onto the base node
-                else:
-                    g.remove_node(tip)
-            elif g.degree(base) >= 1:
-                g.remove_node(tip)
-            else:
-                # The component's only chain: keep its pixel farthest from the unknown.
-                k = int(np.argmax(dist))
-                g.remove_node(base)
-                g.node_rc[tip] = (int(path[k, 0]), int(path[k, 1]))
-        g.merge_degree_two()
-        if not changed:
-            break
-    return changes
 
 
 @njit(cache=True)
@@ -406,55 +195,625 @@ def _largest_hole_inside(ring, rep_rows, rep_cols, sizes):
     return best
 
 
-def prune_small_loops(g: ChainGraph, blocked: NDArray[np.bool_], *, min_hole_cells: float) -> int:
-    """Collapse loops of one or two chains around obstacles smaller than ``min_hole_cells``.
+# The working chain graph of the kernels below, as arrays (one implementation of the
+# pruning rules, run in one kernel call):
+# - ``edges[e]`` = (src, dst, first pixel in ``pool``, pixel count, alive, kept by the spur
+#   rule); chain ids grow as chains are made, so increasing live id is the order in which
+#   the chains exist (the order every rule visits them in);
+# - ``pool``: append-only (row, col) pixels; a chain's pixels run from src's pixel to dst's;
+# - ``inc[n, :deg[n]]``: the chains at node ``n`` in the order they were attached (a self-loop
+#   twice); a removal closes the gap. No rule raises a node's degree, so the width of the
+#   table is the largest degree of the raw chains.
+_SRC, _DST, _START, _LEN, _ALIVE, _KEPT = 0, 1, 2, 3, 4, 5
 
-    Noise specks in SLAM maps are holes of the free space; thinning keeps each as a loop (two
-    chains between the same junctions, or a self-loop), and each loop costs split nodes. A
-    loop that encloses only holes smaller than the limit keeps its shorter chain (a self-loop
-    on a junction goes). A pure ring (a self-loop on a node with nothing else) stays, so a
-    component never loses its graph. Returns the number of chains removed.
+
+@njit(cache=True)
+def _grow_rows(arr, used, extra):
+    """``arr`` itself, or a copy with room for ``used + extra`` rows (first ``used`` kept)."""
+    if used + extra <= arr.shape[0]:
+        return arr
+    out = np.zeros((max(2 * arr.shape[0], used + extra), arr.shape[1]), arr.dtype)
+    out[:used] = arr[:used]
+    return out
+
+
+@njit(cache=True)
+def _unlink(inc, deg, n, e):
+    """Drop the first ``e`` from node ``n``'s chain list, keeping the order of the others."""
+    d = deg[n]
+    j = 0
+    while inc[n, j] != e:
+        j += 1
+    for t in range(j, d - 1):
+        inc[n, t] = inc[n, t + 1]
+    deg[n] = d - 1
+
+
+@njit(cache=True)
+def _drop_chain(edges, inc, deg, e):
+    """Remove chain ``e`` (its end nodes stay)."""
+    edges[e, _ALIVE] = 0
+    _unlink(inc, deg, edges[e, _SRC], e)
+    _unlink(inc, deg, edges[e, _DST], e)
+
+
+@njit(cache=True)
+def _add_chain(edges, n_edges, inc, deg, a, b, start, length):  # noqa: PLR0917
+    """Append chain ``a -> b`` (pixels ``pool[start:start + length]``); returns the new count."""
+    edges = _grow_rows(edges, n_edges, 1)
+    edges[n_edges, _SRC] = a
+    edges[n_edges, _DST] = b
+    edges[n_edges, _START] = start
+    edges[n_edges, _LEN] = length
+    edges[n_edges, _ALIVE] = 1
+    edges[n_edges, _KEPT] = 0
+    inc[a, deg[a]] = n_edges
+    deg[a] += 1
+    inc[b, deg[b]] = n_edges
+    deg[b] += 1
+    return edges, n_edges + 1
+
+
+@njit(cache=True)
+def _copy_oriented(pool, edges, e, start_node, skip_first, out, at):  # noqa: PLR0917
+    """Pixels of chain ``e`` read from node ``start_node`` into ``out[at:]``; returns the end.
+
+    ``skip_first`` leaves out the first pixel read. ``out`` may be ``pool`` past its chains.
     """
-    if min_hole_cells <= 0:
-        return 0
+    s = edges[e, _START]
+    m = edges[e, _LEN]
+    forward = edges[e, _SRC] == start_node
+    for t in range(1 if skip_first else 0, m):
+        i = s + t if forward else s + m - 1 - t
+        out[at, 0] = pool[i, 0]
+        out[at, 1] = pool[i, 1]
+        at += 1
+    return at
+
+
+@njit(cache=True)
+def _merge_degree_two(cand, alive, inc, deg, edges, n_edges, pool, used):  # noqa: PLR0917
+    """Join the two chains of every candidate node with exactly two distinct chains.
+
+    Nodes are visited in increasing id; the joined chain runs from the far end of the first
+    chain at the node to the far end of the second.
+    """
+    for n in range(alive.size):
+        if not cand[n] or not alive[n] or deg[n] != 2 or inc[n, 0] == inc[n, 1]:
+            continue
+        e1 = inc[n, 0]
+        e2 = inc[n, 1]
+        a = edges[e1, _DST] if edges[e1, _SRC] == n else edges[e1, _SRC]
+        b = edges[e2, _DST] if edges[e2, _SRC] == n else edges[e2, _SRC]
+        length = edges[e1, _LEN] + edges[e2, _LEN] - 1
+        pool = _grow_rows(pool, used, length)
+        # The first chain read from its far end to n, then the second from n on.
+        end = _copy_oriented(pool, edges, e1, a, False, pool, used)
+        end = _copy_oriented(pool, edges, e2, n, True, pool, end)
+        _drop_chain(edges, inc, deg, e1)
+        _drop_chain(edges, inc, deg, e2)
+        alive[n] = False
+        edges, n_edges = _add_chain(edges, n_edges, inc, deg, a, b, used, length)
+        used = end
+    return edges, n_edges, pool, used
+
+
+@njit(cache=True)
+def _prune_loops(  # noqa: PLR0917
+    holes, min_hole_cells, alive, inc, deg, edges, n_edges, pool, used
+):
+    """Small-loop rule (module docstring): up to 10 rounds; returns the chains removed too.
+
+    Groups are the chains joining the same pair of nodes, in the order of their first chain;
+    a group's chains are ordered by length (stable: ties keep chain order).
+    """
+    rep_rows, rep_cols, sizes = holes
+    n_nodes = alive.size
     removed = 0
-    holes = None
+    ring = np.empty((16, 2), np.int64)
     for _ in range(10):
-        groups: dict[tuple[int, int], list[int]] = {}
-        for eid, (a, b, _) in g.edges.items():
-            groups.setdefault((min(a, b), max(a, b)), []).append(eid)
-        loops = [
-            (key, eids) for key, eids in groups.items()
-            if (key[0] != key[1] and len(eids) >= 2)
-            or (key[0] == key[1] and g.degree(key[0]) > 2)
-        ]
-        if not loops:
-            break
-        if holes is None:
-            holes = _hole_table(blocked)
-        rep_rows, rep_cols, sizes = holes
-        cut = []
-        for (a, b), eids in loops:
-            order = sorted(eids, key=lambda e: path_length_cells(g.edges[e][2]))
-            if a == b:
-                candidates = [(e, g.edges[e][2]) for e in order]
+        group_of = np.full(n_edges, -1, np.int64)
+        first = {}
+        n_groups = 0
+        g_lo = np.empty(n_edges, np.int64)
+        g_hi = np.empty(n_edges, np.int64)
+        g_count = np.zeros(n_edges, np.int64)
+        for e in range(n_edges):
+            if not edges[e, _ALIVE]:
+                continue
+            lo = min(edges[e, _SRC], edges[e, _DST])
+            hi = max(edges[e, _SRC], edges[e, _DST])
+            key = lo * n_nodes + hi
+            if key in first:
+                g = first[key]
             else:
-                keep = order[0]
-                candidates = [(e, np.concatenate([g.oriented(keep, a), g.oriented(e, b)[1:]]))
-                              for e in order[1:]]
-            for e, ring in candidates:
-                largest = _largest_hole_inside(ring, rep_rows, rep_cols, sizes)
+                g = n_groups
+                first[key] = g
+                g_lo[g] = lo
+                g_hi[g] = hi
+                n_groups += 1
+            group_of[e] = g
+            g_count[g] += 1
+        # Members of each group in chain order (a counting sort by group).
+        g_start = np.zeros(n_groups + 1, np.int64)
+        for g in range(n_groups):
+            g_start[g + 1] = g_start[g] + g_count[g]
+        fill = g_start[:-1].copy()
+        members = np.empty(max(g_start[n_groups], 1), np.int64)
+        for e in range(n_edges):
+            g = group_of[e]
+            if g >= 0:
+                members[fill[g]] = e
+                fill[g] += 1
+        cut = np.empty(n_edges, np.int64)
+        n_cut = 0
+        any_loop = False
+        for g in range(n_groups):
+            a = g_lo[g]
+            b = g_hi[g]
+            m = g_count[g]
+            if not ((a != b and m >= 2) or (a == b and deg[a] > 2)):
+                continue
+            any_loop = True
+            order = members[g_start[g] : g_start[g] + m].copy()
+            lengths = np.empty(m, np.float64)
+            for i in range(m):
+                s = edges[order[i], _START]
+                lengths[i] = _length_kernel(pool[s : s + edges[order[i], _LEN]])
+            for i in range(1, m):  # insertion sort: stable
+                j = i
+                while j > 0 and lengths[j - 1] > lengths[j]:
+                    lengths[j - 1], lengths[j] = lengths[j], lengths[j - 1]
+                    order[j - 1], order[j] = order[j], order[j - 1]
+                    j -= 1
+            keep = order[0]
+            for i in range(0 if a == b else 1, m):
+                e = order[i]
+                if a == b:
+                    size = edges[e, _LEN]
+                    ring = _grow_rows(ring, 0, size)
+                    _copy_oriented(pool, edges, e, edges[e, _SRC], False, ring, 0)
+                else:
+                    # The kept chain from a to b, then this one back from b to a.
+                    size = edges[keep, _LEN] + edges[e, _LEN] - 1
+                    ring = _grow_rows(ring, 0, size)
+                    at = _copy_oriented(pool, edges, keep, a, False, ring, 0)
+                    _copy_oriented(pool, edges, e, b, True, ring, at)
+                largest = _largest_hole_inside(ring[:size], rep_rows, rep_cols, sizes)
                 if 0 <= largest < min_hole_cells:
-                    cut.append((e, a, b))
-        if not cut:
+                    cut[n_cut] = e
+                    n_cut += 1
+        if not any_loop or n_cut == 0:
             break
-        for e, _, _ in cut:
-            if e in g.edges:
-                g.remove_edge(e)
+        ends = np.zeros(n_nodes, np.bool_)
+        for i in range(n_cut):
+            e = cut[i]
+            ends[edges[e, _SRC]] = True
+            ends[edges[e, _DST]] = True
+            if edges[e, _ALIVE]:
+                _drop_chain(edges, inc, deg, e)
                 removed += 1
-        ends = {n for _, u, v in cut for n in (u, v)}
-        g.merge_degree_two({n for n in ends if n in g.node_rc})
-    return removed
+        edges, n_edges, pool, used = _merge_degree_two(
+            ends, alive, inc, deg, edges, n_edges, pool, used
+        )
+    return edges, n_edges, pool, used, removed
+
+
+@njit(cache=True)
+def _prune_spurs(  # noqa: PLR0917
+    blocked, prune_length_cells, ratio, node_rc, alive, inc, deg, edges, n_edges, pool, used
+):
+    """Spur rule (module docstring), up to 100 rounds; returns the spurs removed too.
+
+    A spur kept in one round is kept in every later one: while it exists its tip, junction
+    and path stay the same (a merge at its junction replaces it by a new chain).
+    """
+    n_nodes = alive.size
+    removed = 0
+    all_nodes = np.ones(n_nodes, np.bool_)
+    for _ in range(100):
+        spur = np.empty(n_edges, np.int64)
+        tip = np.empty(n_edges, np.int64)
+        q_rows = np.empty(2 * n_edges, np.int64)  # junctions, then tips
+        q_cols = np.empty(2 * n_edges, np.int64)
+        n_spurs = 0
+        for e in range(n_edges):
+            a = edges[e, _SRC]
+            b = edges[e, _DST]
+            if not edges[e, _ALIVE] or a == b or edges[e, _KEPT]:
+                continue
+            if deg[a] == 1 and deg[b] >= 3:
+                t, j = a, b
+            elif deg[b] == 1 and deg[a] >= 3:
+                t, j = b, a
+            else:
+                continue
+            spur[n_spurs] = e
+            tip[n_spurs] = t
+            q_rows[n_spurs] = node_rc[j, 0]
+            q_cols[n_spurs] = node_rc[j, 1]
+            q_rows[n_edges + n_spurs] = node_rc[t, 0]
+            q_cols[n_edges + n_spurs] = node_rc[t, 1]
+            n_spurs += 1
+        if n_spurs == 0:
+            break
+        half_j = _ring_distance(blocked, q_rows[:n_spurs], q_cols[:n_spurs], True, 2**62)
+        half_t = _ring_distance(
+            blocked,
+            q_rows[n_edges : n_edges + n_spurs],
+            q_cols[n_edges : n_edges + n_spurs],
+            True,
+            2**62,
+        )
+        touched = np.zeros(n_nodes, np.bool_)
+        n_cut = 0
+        for i in range(n_spurs):
+            e = spur[i]
+            # How far the junction's disc reaches beyond the tip's: a spur no longer than
+            # ``ratio`` times that only runs into a corner or a bump the disc already explains.
+            reach = max(half_j[i] - half_t[i], 0.0)
+            s = edges[e, _START]
+            length = _length_kernel(pool[s : s + edges[e, _LEN]])
+            if length <= max(prune_length_cells, ratio * reach):
+                spur[n_cut] = e
+                tip[n_cut] = tip[i]
+                n_cut += 1
+            else:
+                edges[e, _KEPT] = 1
+        if n_cut == 0:
+            break
+        for i in range(n_cut):
+            e = spur[i]
+            t = tip[i]
+            touched[edges[e, _DST] if edges[e, _SRC] == t else edges[e, _SRC]] = True
+            _drop_chain(edges, inc, deg, e)
+            alive[t] = False
+        # The first round looks at every node (chaining can leave a junction with two chains).
+        edges, n_edges, pool, used = _merge_degree_two(
+            touched if removed else all_nodes, alive, inc, deg, edges, n_edges, pool, used
+        )
+        removed += n_cut
+    return edges, n_edges, pool, used, removed
+
+
+@njit(cache=True)
+def _unknown_distance(unknown, rows, cols, cap_cells, cap):
+    """``clearance_cells(unknown, ..., border=False, cap_cells=cap_cells)`` of pixels."""
+    d = _ring_distance(unknown, rows, cols, False, cap)
+    for i in range(d.size):
+        if d[i] > cap_cells:
+            d[i] = np.inf
+    return d
+
+
+@njit(cache=True)
+def _prune_unknown(  # noqa: PLR0917
+    unknown, margin_cells, node_rc, alive, inc, deg, edges, n_edges, pool, used
+):
+    """Unknown rule (module docstring), up to 100 rounds; returns the cuts made too.
+
+    A round visits the leaves (in increasing id) whose tip was within the margin at its start.
+    """
+    n_nodes = alive.size
+    changes = 0
+    cap_cells = margin_cells + 1.0
+    cap = min(math.ceil(cap_cells), 2**62)
+    all_nodes = np.ones(n_nodes, np.bool_)
+    path = np.empty((16, 2), np.int64)
+    for _ in range(100):
+        changed = False
+        leaves = np.empty(n_nodes, np.int64)
+        n_leaves = 0
+        for n in range(n_nodes):
+            if alive[n] and deg[n] == 1:
+                leaves[n_leaves] = n
+                n_leaves += 1
+        leaves = leaves[:n_leaves]
+        near = _unknown_distance(
+            unknown, node_rc[leaves, 0].copy(), node_rc[leaves, 1].copy(), cap_cells, cap
+        )
+        for i in range(n_leaves):
+            t = leaves[i]
+            if not near[i] < margin_cells or not alive[t] or deg[t] != 1:
+                continue
+            e = inc[t, 0]
+            base = edges[e, _DST] if edges[e, _SRC] == t else edges[e, _SRC]
+            if base == t:
+                continue
+            m = edges[e, _LEN]
+            path = _grow_rows(path, 0, m)
+            _copy_oriented(pool, edges, e, t, False, path, 0)
+            dist = _unknown_distance(
+                unknown, path[:m, 0].copy(), path[:m, 1].copy(), cap_cells, cap
+            )
+            k = -1
+            for j in range(m):
+                if dist[j] >= margin_cells:
+                    k = j
+                    break
+            changed = True
+            changes += 1
+            _drop_chain(edges, inc, deg, e)
+            if k >= 0:
+                # Move the tip node back to the first pixel far enough from unknown.
+                node_rc[t, 0] = path[k, 0]
+                node_rc[t, 1] = path[k, 1]
+                if k < m - 1:
+                    pool = _grow_rows(pool, used, m - k)
+                    pool[used : used + m - k] = path[k:m]
+                    edges, n_edges = _add_chain(edges, n_edges, inc, deg, t, base, used, m - k)
+                    used += m - k
+                elif deg[base] == 0:
+                    alive[base] = False  # the tip moved onto the base node
+                else:
+                    alive[t] = False
+            elif deg[base] >= 1:
+                alive[t] = False
+            else:
+                # The component's only chain: keep its pixel farthest from the unknown.
+                k = int(np.argmax(dist))
+                alive[base] = False
+                node_rc[t, 0] = path[k, 0]
+                node_rc[t, 1] = path[k, 1]
+        edges, n_edges, pool, used = _merge_degree_two(
+            all_nodes, alive, inc, deg, edges, n_edges, pool, used
+        )
+        if not changed:
+            break
+    return edges, n_edges, pool, used, changes
+
+
+@njit(cache=True)
+def _has_small_loop_candidate(src, dst, n_nodes):
+    """Whether the raw chains hold a loop the small-loop rule looks at (see _prune_loops)."""
+    deg = np.zeros(n_nodes, np.int64)
+    for e in range(src.size):
+        deg[src[e]] += 1
+        deg[dst[e]] += 1
+    seen = {}
+    for e in range(src.size):
+        lo = min(src[e], dst[e])
+        hi = max(src[e], dst[e])
+        if lo == hi:
+            if deg[lo] > 2:
+                return True
+            continue
+        key = lo * n_nodes + hi
+        if key in seen:
+            return True
+        seen[key] = True
+    return False
+
+
+@njit(cache=True)
+def _prune_kernel(  # noqa: PLR0917
+    node_rc,
+    src,
+    dst,
+    pixels,
+    offsets,
+    blocked,
+    holes,
+    min_hole_cells,
+    prune_length_cells,
+    ratio,
+    unknown,
+    margin_cells,
+):
+    """The three rules in the pipeline's order, then the survivors renumbered.
+
+    ``min_hole_cells <= 0`` skips the loop rule, ``margin_cells < 0`` the unknown rule.
+    Returns the surviving nodes (old id, pixel, degree) in increasing id, the surviving
+    chains (src and dst as new node ids, pixels, offsets) in increasing chain id, and the
+    counts (loop chains removed, spurs removed, unknown cuts).
+    """
+    n_nodes = node_rc.shape[0]
+    n_raw = src.size
+    node_rc = node_rc.copy()
+    alive = np.ones(n_nodes, np.bool_)
+    deg = np.zeros(n_nodes, np.int64)
+    for e in range(n_raw):
+        deg[src[e]] += 1
+        deg[dst[e]] += 1
+    width = max(deg.max() if n_nodes else 0, 1)
+    inc = np.empty((n_nodes, width), np.int64)
+    deg[:] = 0
+    edges = np.zeros((2 * n_raw + 8, 6), np.int64)
+    n_edges = 0
+    for e in range(n_raw):
+        edges, n_edges = _add_chain(
+            edges, n_edges, inc, deg, src[e], dst[e], offsets[e], offsets[e + 1] - offsets[e]
+        )
+    used = pixels.shape[0]
+    pool = np.empty((2 * used + 16, 2), np.int64)
+    pool[:used] = pixels
+    counts = np.zeros(3, np.int64)
+    if min_hole_cells > 0:
+        edges, n_edges, pool, used, k = _prune_loops(
+            holes, min_hole_cells, alive, inc, deg, edges, n_edges, pool, used
+        )
+        counts[0] = k
+    edges, n_edges, pool, used, k = _prune_spurs(
+        blocked, prune_length_cells, ratio, node_rc, alive, inc, deg, edges, n_edges, pool, used
+    )
+    counts[1] = k
+    if margin_cells >= 0:
+        edges, n_edges, pool, used, k = _prune_unknown(
+            unknown, margin_cells, node_rc, alive, inc, deg, edges, n_edges, pool, used
+        )
+        counts[2] = k
+    new_id = np.full(n_nodes, -1, np.int64)
+    n_out = 0
+    for n in range(n_nodes):
+        if alive[n]:
+            new_id[n] = n_out
+            n_out += 1
+    ids = np.empty(n_out, np.int64)
+    out_rc = np.empty((n_out, 2), np.int64)
+    out_deg = np.empty(n_out, np.int64)
+    for n in range(n_nodes):
+        if alive[n]:
+            k = new_id[n]
+            ids[k] = n
+            out_rc[k, 0] = node_rc[n, 0]
+            out_rc[k, 1] = node_rc[n, 1]
+            out_deg[k] = deg[n]
+    n_chains = 0
+    n_pix = 0
+    for e in range(n_edges):
+        if edges[e, _ALIVE]:
+            n_chains += 1
+            n_pix += edges[e, _LEN]
+    out_src = np.empty(n_chains, np.int64)
+    out_dst = np.empty(n_chains, np.int64)
+    out_off = np.zeros(n_chains + 1, np.int64)
+    out_pix = np.empty((n_pix, 2), np.int64)
+    c = 0
+    for e in range(n_edges):
+        if not edges[e, _ALIVE]:
+            continue
+        out_src[c] = new_id[edges[e, _SRC]]
+        out_dst[c] = new_id[edges[e, _DST]]
+        s = edges[e, _START]
+        m = edges[e, _LEN]
+        out_pix[out_off[c] : out_off[c] + m] = pool[s : s + m]
+        out_off[c + 1] = out_off[c] + m
+        c += 1
+    return ids, out_rc, out_deg, out_src, out_dst, out_pix, out_off, counts
+
+
+@dataclass(frozen=True)
+class PrunedChains:
+    """The chain graph after pruning: nodes, and chains as pixel paths between them.
+
+    Attributes
+    ----------
+    node_ids : ndarray of int, shape (N,)
+        Each surviving node's id in the raw :class:`~toponav.topology.chaining.Chains`,
+        increasing (the nodes are numbered ``0 .. N - 1`` in this order).
+    node_rc : ndarray of int, shape (N, 2)
+        ``[row, col]`` of each node (a tip cut back from unknown space has moved).
+    degree : ndarray of int, shape (N,)
+        Chain ends at each node (a self-loop counts twice).
+    src, dst : ndarray of int, shape (M,)
+        End nodes of each chain, in the order the chains were made.
+    pixels : ndarray of int, shape (P, 2)
+        ``[row, col]`` pixels of all chains; chain ``i`` is ``pixels[offsets[i]:offsets[i + 1]]``
+        from ``node_rc[src[i]]`` to ``node_rc[dst[i]]``.
+    offsets : ndarray of int, shape (M + 1,)
+        Start of each chain in ``pixels``.
+    n_loop_chains_removed, n_spurs_removed, n_unknown_cuts : int
+        What each rule did.
+    """
+
+    node_ids: NDArray[np.int64]
+    node_rc: NDArray[np.int64]
+    degree: NDArray[np.int64]
+    src: NDArray[np.int64]
+    dst: NDArray[np.int64]
+    pixels: NDArray[np.int64]
+    offsets: NDArray[np.int64]
+    n_loop_chains_removed: int
+    n_spurs_removed: int
+    n_unknown_cuts: int
+
+    @property
+    def n_chains(self) -> int:
+        """Number of chains."""
+        return len(self.src)
+
+    def path(self, i: int) -> NDArray[np.int64]:
+        """Pixels of chain ``i``, shape (K, 2)."""
+        return self.pixels[self.offsets[i] : self.offsets[i + 1]]
+
+
+_NO_HOLES = (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64))
+_NO_UNKNOWN = np.zeros((1, 1), np.bool_)
+
+
+def _anchored_pool(chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """All chains routed to their node pixels, concatenated, and their offsets."""
+    paths = chains.anchored_paths
+    if paths is None:
+        # Route the chain's ends through their junction clusters to the node pixels.
+        paths = []
+        for raw in chains.paths:
+            head = chains.route_to_node(int(raw[0, 0]), int(raw[0, 1]))
+            tail = chains.route_to_node(int(raw[-1, 0]), int(raw[-1, 1]))
+            paths.append(np.concatenate([head[::-1], raw[1:-1], tail]))
+    offsets = np.zeros(len(paths) + 1, np.int64)
+    if not paths:
+        return np.empty((0, 2), np.int64), offsets
+    np.cumsum([len(p) for p in paths], out=offsets[1:])
+    return np.concatenate(paths).astype(np.int64, copy=False).reshape(-1, 2), offsets
+
+
+def prune_chains(
+    chains,
+    blocked: NDArray[np.bool_],
+    *,
+    min_hole_cells: float,
+    prune_length_cells: float,
+    spur_clearance_ratio: float,
+    unknown: NDArray[np.bool_] | None = None,
+    margin_cells: float = 0.0,
+) -> PrunedChains:
+    """Prune raw chains: small loops, then spurs, then tips near unknown cells.
+
+    The rules are the module docstring's, each repeated until stable. ``min_hole_cells <= 0``
+    keeps every loop; without ``unknown`` (or without an unknown cell) tips stay where they
+    are. Spur and unknown pruning only remove leaf chains and loop pruning one chain of a
+    loop, so no graph component is disconnected nor removed.
+
+    Parameters
+    ----------
+    chains : Chains
+        Output of :func:`toponav.topology.chaining.chain_skeleton`.
+    blocked : ndarray of bool, shape (rows, cols)
+        Cells outside the free space (holes and corridor half-widths are measured on it).
+    min_hole_cells : float
+        Loops around holes all smaller than this (cells) keep their shortest chain only.
+    prune_length_cells : float
+        Spurs no longer than this (cells) go.
+    spur_clearance_ratio : float
+        Spurs no longer than this times (half-width at the junction - at the tip) go.
+    unknown : ndarray of bool, optional
+        Unexplored cells.
+    margin_cells : float
+        Distance (cells) kept between leaf tips and unknown cells.
+
+    Returns
+    -------
+    PrunedChains
+    """
+    pixels, offsets = _anchored_pool(chains)
+    src = np.ascontiguousarray(chains.src, dtype=np.int64)
+    dst = np.ascontiguousarray(chains.dst, dtype=np.int64)
+    node_rc = np.ascontiguousarray(chains.node_rc, dtype=np.int64).reshape(-1, 2)
+    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
+    holes = _NO_HOLES
+    if min_hole_cells > 0 and _has_small_loop_candidate(src, dst, len(node_rc)):
+        holes = _hole_table(blocked)
+    else:
+        min_hole_cells = 0.0
+    if unknown is None or not unknown.any():
+        unknown, margin_cells = _NO_UNKNOWN, -1.0
+    ids, rc, deg, a, b, pix, off, counts = _prune_kernel(
+        node_rc,
+        src,
+        dst,
+        pixels,
+        offsets,
+        blocked,
+        holes,
+        float(min_hole_cells),
+        float(prune_length_cells),
+        float(spur_clearance_ratio),
+        np.ascontiguousarray(unknown, dtype=np.bool_),
+        float(margin_cells),
+    )
+    n_loops, n_spurs, n_cuts = counts.tolist()
+    return PrunedChains(ids, rc, deg, a, b, pix, off, n_loops, n_spurs, n_cuts)
 
 
 def _hole_table(blocked: NDArray[np.bool_]) -> tuple[NDArray, NDArray, NDArray]:

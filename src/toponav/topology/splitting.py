@@ -97,43 +97,102 @@ def _refine(blocked, rows, cols, i0, i1, limit, is_break, stack):  # noqa: PLR09
 
 
 @njit(cache=True)
-def _split_kernel(blocked, rows, cols, offsets, limit, wall_danielsson):  # noqa: PLR0917
+def _split_chain(blocked, rows, cols, s, e, limit, wall_danielsson, is_break, stack):  # noqa: PLR0917
+    """Break flags of the chain ``rows[s:e + 1], cols[s:e + 1]`` (``is_break`` clear there)."""
+    is_break[s] = True
+    is_break[e] = True
+    if not wall_danielsson:
+        _refine(blocked, rows, cols, s, e, limit, is_break, stack)
+        return
+    start = s
+    area = 0.0
+    j = s + 1
+    while j <= e:
+        # Signed area of the triangle (start, j-1, j), accumulated along the chain.
+        ar = rows[j - 1] - rows[start]
+        ac = cols[j - 1] - cols[start]
+        br = rows[j] - rows[start]
+        bc = cols[j] - cols[start]
+        area += 0.5 * (ar * bc - ac * br)
+        length = math.sqrt(br * br + bc * bc)
+        if j - start >= 2 and abs(area) > limit * max(length, 1.0):
+            is_break[j - 1] = True
+            start = j - 1
+            area = 0.0
+            continue
+        j += 1
+    # Each Wall-Danielsson piece still has to lie in free space (and not be a loop).
+    a = s
+    for i in range(s + 1, e + 1):
+        if is_break[i]:
+            _refine(blocked, rows, cols, a, i, 1e300, is_break, stack)
+            a = i
+
+
+@njit(cache=True)
+def _split_kernel(blocked, pixels, offsets, limit, wall_danielsson):
     """Break flags over concatenated chains (end pixels of each chain always flagged)."""
-    n = rows.size
+    n = pixels.shape[0]
+    rows = pixels[:, 0]
+    cols = pixels[:, 1]
     is_break = np.zeros(n, np.bool_)
     stack = np.empty((2 * n + 2, 2), np.int64)
     for ch in range(offsets.size - 1):
-        s = offsets[ch]
-        e = offsets[ch + 1] - 1
-        is_break[s] = True
-        is_break[e] = True
-        if not wall_danielsson:
-            _refine(blocked, rows, cols, s, e, limit, is_break, stack)
-            continue
-        start = s
-        area = 0.0
-        j = s + 1
-        while j <= e:
-            # Signed area of the triangle (start, j-1, j), accumulated along the chain.
-            ar = rows[j - 1] - rows[start]
-            ac = cols[j - 1] - cols[start]
-            br = rows[j] - rows[start]
-            bc = cols[j] - cols[start]
-            area += 0.5 * (ar * bc - ac * br)
-            length = math.sqrt(br * br + bc * bc)
-            if j - start >= 2 and abs(area) > limit * max(length, 1.0):
-                is_break[j - 1] = True
-                start = j - 1
-                area = 0.0
-                continue
-            j += 1
-        # Each Wall-Danielsson piece still has to lie in free space (and not be a loop).
-        a = s
-        for i in range(s + 1, e + 1):
-            if is_break[i]:
-                _refine(blocked, rows, cols, a, i, 1e300, is_break, stack)
-                a = i
+        _split_chain(
+            blocked,
+            rows,
+            cols,
+            offsets[ch],
+            offsets[ch + 1] - 1,
+            limit,
+            wall_danielsson,
+            is_break,
+            stack,
+        )
     return is_break
+
+
+@njit(cache=True)
+def split_index(rows, cols, s, e):
+    """Index of the pixel of ``s < i < e`` farthest from the chord (-1 without interior).
+
+    A straight chain (and a closed one whose pixels all sit on its end) is split in its
+    middle.
+    """
+    if e - s < 2:
+        return -1
+    dev, k = _deviation(rows, cols, s, e)
+    return k if dev > 0 else (s + e) // 2
+
+
+def _check(limit_cells: float, method: str) -> None:
+    if method not in METHODS:
+        raise InvalidParameterError(f"method must be one of {METHODS}, got {method!r}")
+    if not (math.isfinite(limit_cells) and limit_cells > 0):
+        raise InvalidParameterError(f"limit_cells must be > 0, got {limit_cells}")
+
+
+def split_flags(
+    pixels: NDArray[np.int64],
+    offsets: NDArray[np.int64],
+    blocked: NDArray[np.bool_],
+    *,
+    limit_cells: float,
+    method: str = "rosin-west",
+) -> NDArray[np.bool_]:
+    """Vertex flags of the polygonal approximation of concatenated chains (Algorithm 3).
+
+    Chain ``i`` is ``pixels[offsets[i]:offsets[i + 1]]``; the result is True at its polyline
+    vertices (always its first and last pixel). Parameters as :func:`split_paths`.
+    """
+    _check(limit_cells, method)
+    return _split_kernel(
+        np.ascontiguousarray(blocked, dtype=np.bool_),
+        np.ascontiguousarray(pixels, dtype=np.int64).reshape(-1, 2),
+        np.ascontiguousarray(offsets, dtype=np.int64),
+        float(limit_cells),
+        method == "wall-danielsson",
+    )
 
 
 def split_paths(
@@ -162,23 +221,13 @@ def split_paths(
         For each chain, the increasing indices into its path of the polyline vertices
         (always including ``0`` and ``K - 1``).
     """
-    if method not in METHODS:
-        raise InvalidParameterError(f"method must be one of {METHODS}, got {method!r}")
-    if not (math.isfinite(limit_cells) and limit_cells > 0):
-        raise InvalidParameterError(f"limit_cells must be > 0, got {limit_cells}")
+    _check(limit_cells, method)
     if not paths:
         return []
     lengths = np.array([len(p) for p in paths], np.int64)
     offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    allp = np.concatenate(paths).astype(np.int64)
-    flags = _split_kernel(
-        np.ascontiguousarray(blocked, dtype=np.bool_),
-        np.ascontiguousarray(allp[:, 0]),
-        np.ascontiguousarray(allp[:, 1]),
-        offsets,
-        float(limit_cells),
-        method == "wall-danielsson",
-    )
+    allp = np.concatenate(paths).astype(np.int64).reshape(-1, 2)
+    flags = split_flags(allp, offsets, blocked, limit_cells=limit_cells, method=method)
     # One search for all the flags, cut per chain and made relative to its first pixel.
     idx = np.flatnonzero(flags)
     bounds = np.searchsorted(idx, offsets).tolist()
@@ -188,8 +237,5 @@ def split_paths(
 
 def max_deviation_index(path: NDArray[np.int64]) -> int:
     """Index of the interior pixel farthest from the chord of ``path`` (-1 without interior)."""
-    if len(path) < 3:
-        return -1
-    p = np.ascontiguousarray(path, dtype=np.int64)
-    dev, k = _deviation(p[:, 0].copy(), p[:, 1].copy(), 0, len(p) - 1)
-    return int(k) if dev > 0 else (len(p) - 1) // 2
+    p = np.asarray(path, dtype=np.int64).reshape(-1, 2)
+    return int(split_index(p[:, 0], p[:, 1], 0, len(p) - 1))
