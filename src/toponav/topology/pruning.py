@@ -72,7 +72,7 @@ def path_lengths_cells(paths: list[NDArray[np.int64]]) -> list[float]:
     if not paths:
         return []
     offsets = np.zeros(len(paths) + 1, np.int64)
-    np.cumsum([len(p) for p in paths], out=offsets[1:])
+    np.cumsum(np.fromiter(map(len, paths), np.int64, len(paths)), out=offsets[1:])
     allp = np.concatenate(paths).astype(np.int64, copy=False).reshape(-1, 2)
     return _lengths_kernel(allp, offsets).tolist()
 
@@ -411,12 +411,14 @@ def _prune_spurs(  # noqa: PLR0917
     n_nodes = alive.size
     removed = 0
     all_nodes = np.ones(n_nodes, np.bool_)
+    half = np.full(n_nodes, -1.0)  # corridor half-width at each node, -1: not needed yet
     for _ in range(100):
         spur = np.empty(n_edges, np.int64)
         tip = np.empty(n_edges, np.int64)
-        q_rows = np.empty(2 * n_edges, np.int64)  # junctions, then tips
-        q_cols = np.empty(2 * n_edges, np.int64)
+        junction = np.empty(n_edges, np.int64)
+        query = np.empty(2 * n_edges, np.int64)  # nodes without a half-width yet
         n_spurs = 0
+        n_query = 0
         for e in range(n_edges):
             a = edges[e, _SRC]
             b = edges[e, _DST]
@@ -430,28 +432,27 @@ def _prune_spurs(  # noqa: PLR0917
                 continue
             spur[n_spurs] = e
             tip[n_spurs] = t
-            q_rows[n_spurs] = node_rc[j, 0]
-            q_cols[n_spurs] = node_rc[j, 1]
-            q_rows[n_edges + n_spurs] = node_rc[t, 0]
-            q_cols[n_edges + n_spurs] = node_rc[t, 1]
+            junction[n_spurs] = j
             n_spurs += 1
+            for n in (j, t):
+                if half[n] == -1.0:
+                    half[n] = -2.0  # queued
+                    query[n_query] = n
+                    n_query += 1
         if n_spurs == 0:
             break
-        half_j = _ring_distance(blocked, q_rows[:n_spurs], q_cols[:n_spurs], True, 2**62)
-        half_t = _ring_distance(
-            blocked,
-            q_rows[n_edges : n_edges + n_spurs],
-            q_cols[n_edges : n_edges + n_spurs],
-            True,
-            2**62,
-        )
+        # A node's half-width is its pixel's clearance: computed once (pixels stay put here).
+        query = query[:n_query]
+        d = _ring_distance(blocked, node_rc[query, 0].copy(), node_rc[query, 1].copy(), True, 2**62)
+        for i in range(n_query):
+            half[query[i]] = d[i]
         touched = np.zeros(n_nodes, np.bool_)
         n_cut = 0
         for i in range(n_spurs):
             e = spur[i]
             # How far the junction's disc reaches beyond the tip's: a spur no longer than
             # ``ratio`` times that only runs into a corner or a bump the disc already explains.
-            reach = max(half_j[i] - half_t[i], 0.0)
+            reach = max(half[junction[i]] - half[tip[i]], 0.0)
             s = edges[e, _START]
             length = _length_kernel(pool[s : s + edges[e, _LEN]])
             if length <= max(prune_length_cells, ratio * reach):
@@ -570,18 +571,17 @@ def _has_small_loop_candidate(src, dst, n_nodes):
     for e in range(src.size):
         deg[src[e]] += 1
         deg[dst[e]] += 1
-    seen = {}
+    keys = np.empty(src.size, np.int64)
     for e in range(src.size):
         lo = min(src[e], dst[e])
         hi = max(src[e], dst[e])
-        if lo == hi:
-            if deg[lo] > 2:
-                return True
-            continue
-        key = lo * n_nodes + hi
-        if key in seen:
+        if lo == hi and deg[lo] > 2:
             return True
-        seen[key] = True
+        keys[e] = lo * n_nodes + hi
+    keys.sort()
+    for e in range(1, src.size):  # noqa: SIM110 - numba compiles no generator
+        if keys[e] == keys[e - 1] and keys[e] % (n_nodes + 1) != 0:
+            return True  # two chains between two distinct nodes
     return False
 
 
@@ -594,6 +594,7 @@ def _prune_kernel(  # noqa: PLR0917
     offsets,
     blocked,
     holes,
+    holes_ready,
     min_hole_cells,
     prune_length_cells,
     ratio,
@@ -603,12 +604,20 @@ def _prune_kernel(  # noqa: PLR0917
     """The three rules in the pipeline's order, then the survivors renumbered.
 
     ``min_hole_cells <= 0`` skips the loop rule, ``margin_cells < 0`` the unknown rule.
-    Returns the surviving nodes (old id, pixel, degree) in increasing id, the surviving
-    chains (src and dst as new node ids, pixels, offsets) in increasing chain id, and the
-    counts (loop chains removed, spurs removed, unknown cuts).
+    The hole table is made only for chains with a loop: without ``holes_ready``, such chains
+    return at once with ``counts[0] = -1`` (call again with the table). Returns the
+    surviving nodes (old id, pixel, degree) in increasing id, the surviving chains (src and
+    dst as new node ids, pixels, offsets) in increasing chain id, and the counts (loop
+    chains removed, spurs removed, unknown cuts).
     """
     n_nodes = node_rc.shape[0]
     n_raw = src.size
+    counts = np.zeros(3, np.int64)
+    if min_hole_cells > 0 and not holes_ready and _has_small_loop_candidate(src, dst, n_nodes):
+        counts[0] = -1
+        none = np.empty(0, np.int64)
+        no_rc = np.empty((0, 2), np.int64)
+        return none, no_rc, none, none, none, no_rc, none, counts
     node_rc = node_rc.copy()
     alive = np.ones(n_nodes, np.bool_)
     deg = np.zeros(n_nodes, np.int64)
@@ -627,8 +636,7 @@ def _prune_kernel(  # noqa: PLR0917
     used = pixels.shape[0]
     pool = np.empty((2 * used + 16, 2), np.int64)
     pool[:used] = pixels
-    counts = np.zeros(3, np.int64)
-    if min_hole_cells > 0:
+    if min_hole_cells > 0 and holes_ready:  # else no chains form a loop
         edges, n_edges, pool, used, k = _prune_loops(
             holes, min_hole_cells, alive, inc, deg, edges, n_edges, pool, used
         )
@@ -744,7 +752,7 @@ def _anchored_pool(chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     offsets = np.zeros(len(paths) + 1, np.int64)
     if not paths:
         return np.empty((0, 2), np.int64), offsets
-    np.cumsum([len(p) for p in paths], out=offsets[1:])
+    np.cumsum(np.fromiter(map(len, paths), np.int64, len(paths)), out=offsets[1:])
     return np.concatenate(paths).astype(np.int64, copy=False).reshape(-1, 2), offsets
 
 
@@ -791,27 +799,27 @@ def prune_chains(
     dst = np.ascontiguousarray(chains.dst, dtype=np.int64)
     node_rc = np.ascontiguousarray(chains.node_rc, dtype=np.int64).reshape(-1, 2)
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    holes = _NO_HOLES
-    if min_hole_cells > 0 and _has_small_loop_candidate(src, dst, len(node_rc)):
-        holes = _hole_table(blocked)
-    else:
-        min_hole_cells = 0.0
     if unknown is None or not unknown.any():
         unknown, margin_cells = _NO_UNKNOWN, -1.0
-    ids, rc, deg, a, b, pix, off, counts = _prune_kernel(
+    args = [
         node_rc,
         src,
         dst,
         pixels,
         offsets,
         blocked,
-        holes,
+        _NO_HOLES,
+        False,
         float(min_hole_cells),
         float(prune_length_cells),
         float(spur_clearance_ratio),
         np.ascontiguousarray(unknown, dtype=np.bool_),
         float(margin_cells),
-    )
+    ]
+    ids, rc, deg, a, b, pix, off, counts = _prune_kernel(*args)
+    if counts[0] < 0:  # a loop: the rule needs the holes of the free space
+        args[6:8] = _hole_table(blocked), True
+        ids, rc, deg, a, b, pix, off, counts = _prune_kernel(*args)
     n_loops, n_spurs, n_cuts = counts.tolist()
     return PrunedChains(ids, rc, deg, a, b, pix, off, n_loops, n_spurs, n_cuts)
 
