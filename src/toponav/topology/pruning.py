@@ -93,47 +93,52 @@ def _side_best(mask, fixed, lo, hi, centre, row, off2, best):  # noqa: PLR0917
 
 
 @njit(cache=True)
-def _ring_distance(mask, rows_q, cols_q, border, cap):
-    """Exact distance (cells) from each query cell to the nearest True cell, by square rings.
+def _ring_distance_one(mask, r0, c0, border, limit):
+    """Exact distance (cells) from cell ``(r0, c0)`` to the nearest True cell, by square rings.
 
     Every cell of ring ``k`` (Chebyshev distance ``k``) is at least ``k`` away, so the search
-    stops once ``k`` exceeds the best distance found (or ``cap``: beyond it, ``inf``); cost
-    O(distance^2) per query. Squared distances are integers; the one square root at the end
-    gives the same float as the smallest of the cells' roots. A ring reaching outside the
-    raster (with ``border``) has an outside cell straight above, below or beside the query.
+    stops once ``k`` exceeds the best distance found (or ``limit``: beyond it, ``inf``); cost
+    O(distance^2). Squared distances are integers; the one square root at the end gives the
+    same float as the smallest of the cells' roots. A ring reaching outside the raster (with
+    ``border``) has an outside cell straight above, below or beside the query.
     """
+    rows, cols = mask.shape
+    best = -1  # squared distance; -1: nothing found yet
+    k = 0
+    while k <= limit and (best < 0 or k * k <= best):
+        top = r0 - k
+        bottom = r0 + k
+        left = c0 - k
+        right = c0 + k
+        k2 = k * k
+        outside = top < 0 or bottom >= rows or left < 0 or right >= cols
+        if border and outside and (best < 0 or k2 < best):
+            best = k2
+        c_lo = max(left, 0)
+        c_hi = min(right, cols - 1)
+        if top >= 0:
+            best = _side_best(mask, top, c_lo, c_hi, c0, True, k2, best)
+        if k > 0:
+            if bottom < rows:
+                best = _side_best(mask, bottom, c_lo, c_hi, c0, True, k2, best)
+            r_lo = max(top + 1, 0)
+            r_hi = min(bottom - 1, rows - 1)
+            if left >= 0:
+                best = _side_best(mask, left, r_lo, r_hi, r0, False, k2, best)
+            if right < cols:
+                best = _side_best(mask, right, r_lo, r_hi, r0, False, k2, best)
+        k += 1
+    return np.inf if best < 0 else math.sqrt(best)
+
+
+@njit(cache=True)
+def _ring_distance(mask, rows_q, cols_q, border, cap):
+    """:func:`_ring_distance_one` of each query cell (rings up to ``cap``)."""
     rows, cols = mask.shape
     out = np.empty(rows_q.size, np.float64)
     limit = min(rows + cols + 2, cap)
     for q in range(rows_q.size):
-        r0 = rows_q[q]
-        c0 = cols_q[q]
-        best = -1  # squared distance; -1: nothing found yet
-        k = 0
-        while k <= limit and (best < 0 or k * k <= best):
-            top = r0 - k
-            bottom = r0 + k
-            left = c0 - k
-            right = c0 + k
-            k2 = k * k
-            outside = top < 0 or bottom >= rows or left < 0 or right >= cols
-            if border and outside and (best < 0 or k2 < best):
-                best = k2
-            c_lo = max(left, 0)
-            c_hi = min(right, cols - 1)
-            if top >= 0:
-                best = _side_best(mask, top, c_lo, c_hi, c0, True, k2, best)
-            if k > 0:
-                if bottom < rows:
-                    best = _side_best(mask, bottom, c_lo, c_hi, c0, True, k2, best)
-                r_lo = max(top + 1, 0)
-                r_hi = min(bottom - 1, rows - 1)
-                if left >= 0:
-                    best = _side_best(mask, left, r_lo, r_hi, r0, False, k2, best)
-                if right < cols:
-                    best = _side_best(mask, right, r_lo, r_hi, r0, False, k2, best)
-            k += 1
-        out[q] = np.inf if best < 0 else math.sqrt(best)
+        out[q] = _ring_distance_one(mask, rows_q[q], cols_q[q], border, limit)
     return out
 
 
@@ -499,6 +504,7 @@ def _prune_unknown(  # noqa: PLR0917
     changes = 0
     cap_cells = margin_cells + 1.0
     cap = min(math.ceil(cap_cells), 2**62)
+    limit = min(unknown.shape[0] + unknown.shape[1] + 2, cap)
     all_nodes = np.ones(n_nodes, np.bool_)
     path = np.empty((16, 2), np.int64)
     for _ in range(100):
@@ -524,11 +530,12 @@ def _prune_unknown(  # noqa: PLR0917
             m = edges[e, _LEN]
             path = _grow_rows(path, 0, m)
             _copy_oriented(pool, edges, e, t, False, path, 0)
-            dist = _unknown_distance(
-                unknown, path[:m, 0].copy(), path[:m, 1].copy(), cap_cells, cap
-            )
+            # Distances up to the first pixel far enough (all of them if none is).
+            dist = np.empty(m, np.float64)
             k = -1
             for j in range(m):
+                d = _ring_distance_one(unknown, path[j, 0], path[j, 1], False, limit)
+                dist[j] = np.inf if d > cap_cells else d
                 if dist[j] >= margin_cells:
                     k = j
                     break
