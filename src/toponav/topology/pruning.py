@@ -593,6 +593,16 @@ def _has_small_loop_candidate(src, dst, n_nodes):
 
 
 @njit(cache=True)
+def _any_true(mask):
+    """Whether a C-contiguous mask has a True cell (stops at the first)."""
+    flat = mask.ravel()
+    for i in range(flat.size):  # noqa: SIM110 - numba compiles no generator
+        if flat[i]:
+            return True
+    return False
+
+
+@njit(cache=True)
 def _prune_kernel(  # noqa: PLR0917
     node_rc,
     src,
@@ -610,7 +620,8 @@ def _prune_kernel(  # noqa: PLR0917
 ):
     """The three rules in the pipeline's order, then the survivors renumbered.
 
-    ``min_hole_cells <= 0`` skips the loop rule, ``margin_cells < 0`` the unknown rule.
+    ``min_hole_cells <= 0`` skips the loop rule, ``margin_cells < 0`` (or an ``unknown``
+    without a True cell) the unknown rule.
     The hole table is made only for chains with a loop: without ``holes_ready``, such chains
     return at once with ``counts[0] = -1`` (call again with the table). Returns the
     surviving nodes (old id, pixel, degree) in increasing id, the surviving chains (src and
@@ -652,7 +663,7 @@ def _prune_kernel(  # noqa: PLR0917
         blocked, prune_length_cells, ratio, node_rc, alive, inc, deg, edges, n_edges, pool, used
     )
     counts[1] = k
-    if margin_cells >= 0:
+    if margin_cells >= 0 and _any_true(unknown):
         edges, n_edges, pool, used, k = _prune_unknown(
             unknown, margin_cells, node_rc, alive, inc, deg, edges, n_edges, pool, used
         )
@@ -806,7 +817,7 @@ def prune_chains(
     dst = np.ascontiguousarray(chains.dst, dtype=np.int64)
     node_rc = np.ascontiguousarray(chains.node_rc, dtype=np.int64).reshape(-1, 2)
     blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    if unknown is None or not unknown.any():
+    if unknown is None:
         unknown, margin_cells = _NO_UNKNOWN, -1.0
     args = [
         node_rc,
