@@ -40,6 +40,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from toponav.topology.chaining import Chains
+
 _SQRT2 = float(np.sqrt(2.0))
 
 
@@ -757,7 +759,7 @@ _NO_HOLES = (np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int64)
 _NO_UNKNOWN = np.zeros((1, 1), np.bool_)
 
 
-def _anchored_pool(chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def _anchored_pool(chains: Chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """All chains routed to their node pixels, concatenated, and their offsets."""
     paths = chains.anchored_paths
     if paths is None:
@@ -775,7 +777,7 @@ def _anchored_pool(chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
 
 
 def prune_chains(
-    chains,
+    chains: Chains,
     blocked: NDArray[np.bool_],
     *,
     min_hole_cells: float,
