@@ -40,8 +40,8 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     """``toponav.world.reachability.configuration_free(blocked, radius_cells)``, bit for bit.
 
     The same footprint (``body_footprint``: a disc, so each of its rows is one centred run of
-    cells), dilated by one numba pass over row-wise distances to the nearest blocked cell
-    instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
+    cells), dilated by numba passes over the row-wise clear runs of each half-width
+    instead of scipy's generic binary dilation: about 30x faster on the paper's small grids,
     where the explorer computes it up to three times per decision.
     """
     return config_free_radii(blocked, (radius_cells,))[0]
@@ -50,14 +50,12 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
 def config_free_radii(blocked: np.ndarray, radii_cells: tuple[float, ...]) -> list[np.ndarray]:
     """:func:`config_free_fast` of one ``blocked`` raster for several radii.
 
-    The row-wise distances to the nearest blocked cell are computed once for all radii.
+    The row-wise clear runs (:func:`_row_clear_kernel`) are computed once for all radii.
     """
-    hdist = _row_distance_kernel(np.ascontiguousarray(blocked, dtype=np.bool_))
-    out = []
-    for radius in radii_cells:
-        half, k = _footprint_rows(float(radius))
-        out.append(_footprint_fit_kernel(hdist, half, k))
-    return out
+    rows = [_footprint_rows(float(radius)) for radius in radii_cells]
+    widest = max((int(half.max()) for half, _k in rows), default=0)
+    clear = _row_clear_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), widest)
+    return [_footprint_fit_kernel(clear, half, k) for half, k in rows]
 
 
 @functools.lru_cache(maxsize=16)
@@ -69,55 +67,71 @@ def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
     widths = footprint.sum(axis=1).astype(np.int64)
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
-    # int16 like the row distances it is compared with (the fit kernel runs ~2x faster on
-    # 16-bit rows than on 64-bit ones); a half-width is at most the radius.
-    half = ((widths[rows] - 1) // 2).astype(np.int16)
+    half = (widths[rows] - 1) // 2
     half.setflags(write=False)
     return half, k
 
 
 @njit(cache=True)
-def _row_distance_kernel(blocked):  # pragma: no cover
-    """Distance along the row to the nearest blocked cell or the raster's edge (int16).
+def _row_clear_kernel(blocked, widest):  # pragma: no cover
+    """``clear[h, r, c]``: columns ``c - h .. c + h`` of row ``r`` lie inside and unblocked.
 
-    Saturated at 32767: only its comparison with footprint half-widths (a few cells) is
-    read, which the saturation keeps, and 16-bit rows make the fit kernel twice as fast.
+    For ``h = 0 .. widest``, each layer the one below narrowed by one column each way, over
+    the raster as one flat run of cells (the columns within ``h`` of a row's ends are then
+    cleared): long branch-free byte loops that vectorise, where a running distance to the
+    nearest blocked cell carries a dependency from cell to cell (4x slower). Outside the
+    raster counts as blocked (the body cannot leave the map).
     """
     rows, cols = blocked.shape
-    hdist = np.empty((rows, cols), np.int16)
-    for r in range(rows):
-        last = -1  # the column left of the raster is blocked
-        for c in range(cols):
-            if blocked[r, c]:
-                last = c
-            hdist[r, c] = min(c - last, 32767)
-        last = cols
-        for c in range(cols - 1, -1, -1):
-            if blocked[r, c]:
-                last = c
-            hdist[r, c] = min(hdist[r, c], last - c)
-    return hdist
+    n = rows * cols
+    flat = blocked.ravel()
+    clear = np.zeros((widest + 1, n), np.bool_)
+    free = clear[0]
+    for i in range(n):
+        free[i] = not flat[i]
+    for h in range(1, widest + 1):
+        m = n - 2 * h
+        if cols <= 2 * h or m <= 0:
+            continue  # no column is h from both ends: the layer stays False
+        # Slices with the offsets folded in: plain i-indexed loops that vectorise.
+        inner = clear[h - 1, h:]
+        left = free[:m]
+        right = free[2 * h :]
+        out = clear[h, h:]
+        for i in range(m):
+            out[i] = inner[i] & left[i] & right[i]
+        layer = clear[h]
+        for r in range(rows):  # within h of a row's ends, the run would leave the raster
+            for c in range(h):
+                layer[r * cols + c] = False
+                layer[r * cols + cols - 1 - c] = False
+    return clear.reshape((widest + 1, rows, cols))
 
 
 @njit(cache=True)
-def _footprint_fit_kernel(hdist, half, k):  # pragma: no cover
+def _footprint_fit_kernel(clear, half, k):  # pragma: no cover
     """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
 
-    ``hdist``: :func:`_row_distance_kernel` of the blocked raster. Outside the raster counts
-    as blocked (the body cannot leave the map).
+    ``clear``: :func:`_row_clear_kernel` of the blocked raster, with at least
+    ``max(half) + 1`` layers. Outside the raster counts as blocked. One flat loop per
+    footprint row over all raster rows at once (branch-free, vectorised).
     """
-    rows, cols = hdist.shape
+    rows, cols = clear.shape[1], clear.shape[2]
     # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
-    out = np.zeros((rows, cols), np.bool_)
-    for r in range(k, rows - k):
-        # Row by row of the footprint, whole raster rows at a time (branch-free, vectorised).
-        for c in range(cols):
-            out[r, c] = hdist[r - k, c] > half[0]
-        for dr in range(1 - k, k + 1):
-            h = half[dr + k]
-            for c in range(cols):
-                out[r, c] &= hdist[r + dr, c] > h
-    return out
+    out = np.zeros(rows * cols, np.bool_)
+    m = (rows - 2 * k) * cols  # the cells of rows k .. rows - k - 1
+    if m > 0:
+        dst = out[k * cols : k * cols + m]
+        # Footprint row j (dr = j - k) of raster row r is raster row r - k + j: a slice of
+        # layer half[j] that starts j rows in.
+        src = clear[half[0]].ravel()[:m]
+        for i in range(m):
+            dst[i] = src[i]
+        for j in range(1, 2 * k + 1):
+            src = clear[half[j]].ravel()[j * cols : j * cols + m]
+            for i in range(m):
+                dst[i] &= src[i]
+    return out.reshape((rows, cols))
 
 
 @njit(cache=True)
