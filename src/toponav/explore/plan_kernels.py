@@ -308,57 +308,93 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     ``min_piece`` cells (each piece flooded once from its first cell in raster order).
     """
     rows, cols = free.shape
-    # Free cells grown by one column each way, then the rows above and below: the 3 x 3
-    # test of every cell in branch-free passes.
-    wide = np.zeros((rows, cols), np.bool_)
+    n = rows * cols
+    if n == 0:
+        return np.zeros((rows, cols), np.bool_)
+    # Free cells grown by one column each way over the flat raster (branch-free loops on
+    # slices, which vectorise), then the two cells at each row's ends redone: their flat
+    # neighbours there belong to the rows before and after.
+    f = free.ravel()
+    wide = np.empty(n, np.bool_)
+    wide[0] = f[0]
+    wide[n - 1] = f[n - 1]
+    if n > 2:
+        mid = wide[1 : n - 1]
+        left = f[: n - 2]
+        centre = f[1 : n - 1]
+        right = f[2:]
+        for i in range(n - 2):
+            mid[i] = left[i] | centre[i] | right[i]
     for r in range(rows):
-        for c in range(cols):
-            wide[r, c] = free[r, c]
-        for c in range(1, cols):
-            wide[r, c] |= free[r, c - 1]
-        for c in range(cols - 1):
-            wide[r, c] |= free[r, c + 1]
-    mask = np.zeros((rows, cols), np.bool_)
-    n = 0
+        a = r * cols
+        b = a + cols - 1
+        wide[a] = f[a] | (cols > 1 and f[a + 1])
+        wide[b] = f[b] | (cols > 1 and f[b - 1])
+    # Then the rows above and below (an edge row reads itself instead).
+    u = unknown.ravel()
+    g = ignored.ravel()
+    mask = np.empty(n, np.bool_)
     for r in range(rows):
-        up = max(r - 1, 0)
-        down = min(r + 1, rows - 1)
-        for c in range(cols):
-            near = wide[up, c] | wide[r, c] | wide[down, c]
-            on = unknown[r, c] & ~ignored[r, c] & near
-            mask[r, c] = on
-            n += on
-    if min_piece <= 1 or n == 0:
-        return mask
-    seen = np.zeros((rows, cols), np.bool_)
-    stack = np.empty(n, np.int64)
-    piece = np.empty(n, np.int64)
-    for r in range(rows):
-        for c in range(cols):
-            if not mask[r, c] or seen[r, c]:
-                continue
-            seen[r, c] = True
-            stack[0] = r * cols + c
-            top = 1
-            size = 0
-            while top > 0:
-                top -= 1
-                i = stack[top]
-                piece[size] = i
-                size += 1
-                pr = i // cols
-                pc = i - pr * cols
-                for a in range(max(pr - 1, 0), min(pr + 2, rows)):
-                    for b in range(max(pc - 1, 0), min(pc + 2, cols)):
-                        if mask[a, b] and not seen[a, b]:
-                            seen[a, b] = True
-                            stack[top] = a * cols + b
-                            top += 1
-            if size < min_piece:
-                for j in range(size):
-                    i = piece[j]
-                    mask[i // cols, i - (i // cols) * cols] = False
-    return mask
+        a = r * cols
+        up = max(r - 1, 0) * cols
+        down = min(r + 1, rows - 1) * cols
+        wu = wide[up : up + cols]
+        wc = wide[a : a + cols]
+        wd = wide[down : down + cols]
+        ur = u[a : a + cols]
+        gr = g[a : a + cols]
+        mr = mask[a : a + cols]
+        for c in range(cols):  # no running count here: it would stop the vectorising
+            mr[c] = ur[c] & ~gr[c] & (wu[c] | wc[c] | wd[c])
+    if min_piece <= 1:
+        return mask.reshape((rows, cols))
+    # The frontier cells in raster order, 8 cells (one 64-bit word) at a time: most words
+    # are empty.
+    cells = np.empty(n, np.int64)
+    count = 0
+    whole = n - n % 8
+    words = mask[:whole].view(np.uint64)
+    for w in range(words.shape[0]):
+        if words[w] != 0:
+            for i in range(8 * w, 8 * w + 8):
+                if mask[i]:
+                    cells[count] = i
+                    count += 1
+    for i in range(whole, n):
+        if mask[i]:
+            cells[count] = i
+            count += 1
+    seen = np.zeros(n, np.bool_)
+    stack_r = np.empty(count, np.int64)
+    stack_c = np.empty(count, np.int64)
+    piece = np.empty(count, np.int64)
+    for s in range(count):
+        start = cells[s]
+        if seen[start]:
+            continue
+        seen[start] = True
+        stack_r[0] = start // cols
+        stack_c[0] = start - stack_r[0] * cols
+        top = 1
+        size = 0
+        while top > 0:
+            top -= 1
+            pr = stack_r[top]
+            pc = stack_c[top]
+            piece[size] = pr * cols + pc
+            size += 1
+            for a in range(max(pr - 1, 0), min(pr + 2, rows)):
+                for b in range(max(pc - 1, 0), min(pc + 2, cols)):
+                    k = a * cols + b
+                    if mask[k] and not seen[k]:
+                        seen[k] = True
+                        stack_r[top] = a
+                        stack_c[top] = b
+                        top += 1
+        if size < min_piece:
+            for j in range(size):
+                mask[piece[j]] = False
+    return mask.reshape((rows, cols))
 
 
 @njit(cache=True)
