@@ -145,24 +145,36 @@ def plan_masks_kernel(lo, free_thr, occ_thr, echo, optimistic, cautious):  # noq
     expressions of :meth:`toponav.explore.topo_planning.FrontierPlanning._plan_on`.
     """
     rows, cols = lo.shape
-    free = np.empty((rows, cols), np.bool_)
-    occupied = np.empty((rows, cols), np.bool_)
-    unknown = np.empty((rows, cols), np.bool_)
-    blocked = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        for c in range(cols):
-            f = lo[r, c] < free_thr
-            o = lo[r, c] > occ_thr
-            u = not (f or o)
-            if cautious:
-                e = echo[r, c]
-                f = f and not e
-                o = o or e
-            free[r, c] = f
-            occupied[r, c] = o
-            unknown[r, c] = u
-            blocked[r, c] = not (f or (optimistic[r, c] and u))
-    return free, occupied, unknown, blocked
+    n = rows * cols
+    # Flat loops, one raster each, with the ``cautious`` test outside them: branch-free,
+    # they vectorise (one loop writing all four did not).
+    g = lo.ravel()
+    e = echo.ravel()
+    opt = optimistic.ravel()
+    free = np.empty(n, np.bool_)
+    occupied = np.empty(n, np.bool_)
+    unknown = np.empty(n, np.bool_)
+    blocked = np.empty(n, np.bool_)
+    for i in range(n):
+        free[i] = g[i] < free_thr
+    for i in range(n):
+        occupied[i] = g[i] > occ_thr
+    for i in range(n):
+        unknown[i] = ~(free[i] | occupied[i])
+    if cautious:
+        for i in range(n):
+            free[i] = free[i] & ~e[i]
+        for i in range(n):
+            occupied[i] = occupied[i] | e[i]
+    for i in range(n):
+        blocked[i] = ~(free[i] | (opt[i] & unknown[i]))
+    shape = (rows, cols)
+    return (
+        free.reshape(shape),
+        occupied.reshape(shape),
+        unknown.reshape(shape),
+        blocked.reshape(shape),
+    )
 
 
 @njit(cache=True)
