@@ -197,3 +197,20 @@ def test_frontier_of_a_window_decides_cells_away_from_its_edge(seed, min_piece):
     rs, cs = max(r - k, 0), min(r + k + 1, shape[0])
     qs, qe = max(c - k, 0), min(c + k + 1, shape[1])
     assert np.array_equal(window[rs - r0 : cs - r0, qs - c0 : qe - c0], whole[rs:cs, qs:qe])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_nearest_distance_equals_the_numpy_broadcast(seed):
+    # The A* heuristic of plan_path: the same floats as the broadcast hypot and minimum.
+    rng = np.random.default_rng(seed)
+    points = rng.normal(0.0, 3.0, (int(rng.integers(0, 30)), 2))
+    targets = rng.normal(0.0, 3.0, (int(rng.integers(1, 12)), 2))
+    want = np.min(
+        np.hypot(
+            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
+        ),
+        axis=1,
+    )
+    got = pk.nearest_distance_kernel(points, targets)
+    assert got.tobytes() == want.tobytes()

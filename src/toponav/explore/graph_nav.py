@@ -380,6 +380,7 @@ def plan_path(
     *,
     extra_goals: dict | None = None,
     unknown_bonus_m: float = 0.0,
+    nodes: tuple[list, NDArray[np.float64]] | None = None,
 ) -> PlannedPath | None:
     """A* from the robot to the best goal (shortest path; ties to more unexplored space).
 
@@ -401,6 +402,8 @@ def plan_path(
     unknown_bonus_m : float
         Weight of a goal's virtual edge ranges over ``[0, unknown_bonus_m]``, zero for the goal
         with the most unexplored cells: a metric tie-break, not a detour budget.
+    nodes : tuple, optional
+        :func:`node_arrays` of ``graph`` when the caller has them already.
 
     Returns
     -------
@@ -413,85 +416,94 @@ def plan_path(
     # The search graph: ``graph``'s edges plus the robot, the fallback targets and the super
     # goal, inserted in the order of ``graph.edges()`` and then of the links, so each node lists
     # its neighbours as a ``graph.copy()`` with those edges added would (the order in which A*
-    # pushes its ties); only ``length_m`` is carried over. Written straight into the
-    # dict-of-dicts that networkx documents for subclasses (``_node``, ``_adj``, one shared
-    # data dict per edge): the same structure ``add_weighted_edges_from`` builds, without
-    # its per-edge calls.
+    # pushes its ties). Written straight into the dict-of-dicts that networkx documents for
+    # subclasses (``_node``, ``_adj``, one shared data dict per edge): the same structure
+    # ``add_weighted_edges_from`` builds, without its per-edge calls. A graph edge shares
+    # ``graph``'s own data dict (A* reads only its ``length_m``; neither A* nor this function
+    # writes it); one without a ``length_m`` gets ``{"length_m": None}``, a hidden edge.
     graph_adj = graph._adj
     node_attr = graph._node
     adj: dict = {n: {} for n in graph_adj}
-    seen: set = set()
     for u, nbrs in graph_adj.items():
         adj_u = adj[u]
         for v, stored in nbrs.items():
-            if v not in seen:  # graph.edges() order: each pair once, from its earlier node
-                data = {"length_m": stored.get("length_m")}
+            # graph.edges() order: each pair once, from its earlier node (a later node finds
+            # its earlier neighbours in its own list already).
+            if v not in adj_u:
+                data = stored if "length_m" in stored else {"length_m": None}
                 adj_u[v] = data
                 adj[v][u] = data
-        seen.add(u)
-    xy_of = {n: (a["x"], a["y"]) for n, a in node_attr.items()}
-
-    def link(u: object, v: object, length: float) -> None:
-        data = {"length_m": length}
-        adj.setdefault(u, {})[v] = data
-        adj.setdefault(v, {})[u] = data
-
-    xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
-    adj.setdefault(ROBOT, {})
+    ids, node_xy = node_arrays(graph) if nodes is None else nodes
+    # The positions of the robot and the fallback targets (graph nodes: ``node_attr``).
+    xy_of: dict = {ROBOT: (start_xy_m[0], start_xy_m[1])}
+    # Every endpoint of a link below is in ``adj`` already (the super goal is added just
+    # before its links, where the first of them would add it): plain inserts, same order.
+    robot_adj: dict = {}
+    adj[ROBOT] = robot_adj
     for node, dist in start_links:
-        link(ROBOT, node, dist)
+        data = {"length_m": dist}
+        robot_adj[node] = data
+        adj[node][ROBOT] = data
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         xy_of[target] = (xy[0], xy[1])
-        adj.setdefault(target, {})
+        target_adj: dict = {}
+        adj[target] = target_adj
         for lk in links:
             node, dist = lk[0], lk[1]
-            link(target, node, dist)
+            data = {"length_m": dist}
+            target_adj[node] = data
+            adj[node][target] = data
             if len(lk) > 2 and lk[2]:
                 via_points[(node, target)] = tuple(lk[2])
     scores = {**goals, **{t: c for t, (_xy, c, _l) in extra_goals.items()}}
     top = max(scores.values())
+    super_adj: dict = {}
+    adj[SUPER_GOAL] = super_adj
     goal_xy = []
     for goal, count in scores.items():
-        link(goal, SUPER_GOAL, unknown_bonus_m * (1.0 - count / top))
-        goal_xy.append(xy_of[goal])
+        data = {"length_m": unknown_bonus_m * (1.0 - count / top)}
+        adj[goal][SUPER_GOAL] = data
+        super_adj[goal] = data
+        a = node_attr.get(goal)
+        goal_xy.append(xy_of[goal] if a is None else (a["x"], a["y"]))
     search = nx.Graph()
     search._node = {n: {} for n in adj}
     search._adj = adj
-    goal_arr = np.array(goal_xy, dtype=float)
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
-    # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
-    names = [n for n in adj if n != SUPER_GOAL]
-    pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
-    near = np.min(
-        np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
-        axis=1,
-    )
-    heuristic = dict(zip(names, near.tolist(), strict=True))
+    # true remaining cost is at least |node - g| >= this minimum (admissible). All at once,
+    # for the graph's nodes, then the robot and the targets (``adj``'s order).
+    pts = np.empty((len(ids) + 1 + len(extra_goals), 2))
+    pts[: len(ids)] = node_xy
+    pts[len(ids) :] = [xy_of[ROBOT], *(xy_of[t] for t in extra_goals)]
+    near = pk.nearest_distance_kernel(pts, np.array(goal_xy, dtype=float))
+    heuristic = dict(zip([*ids, ROBOT, *extra_goals], near.tolist(), strict=True))
     heuristic[SUPER_GOAL] = 0.0
     try:
-        nodes = nx.astar_path(
+        route = nx.astar_path(
             search, ROBOT, SUPER_GOAL, heuristic=lambda u, _goal: heuristic[u], weight="length_m"
         )
     except nx.NetworkXNoPath:
         return None
-    nodes = nodes[1:-1]  # drop the robot and the super goal
+    route = route[1:-1]  # drop the robot and the super goal
     length = 0.0
     prev = ROBOT
-    for node in nodes:
+    for node in route:
         length += adj[prev][node]["length_m"]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
-    for n in nodes:
+    for n in route:
         waypoints_list.extend(via_points.get((prev, n), ()))
-        waypoints_list.append((float(xy_of[n][0]), float(xy_of[n][1])))
+        a = node_attr.get(n)
+        x, y = xy_of[n] if a is None else (a["x"], a["y"])
+        waypoints_list.append((float(x), float(y)))
         prev = n
     waypoints = tuple(waypoints_list)
     return PlannedPath(
         waypoints_xy_m=waypoints,
-        nodes=tuple(nodes),
-        goal=nodes[-1],
+        nodes=tuple(route),
+        goal=route[-1],
         goal_xy_m=waypoints[-1],
         length_m=float(length),
     )

@@ -10,7 +10,8 @@ overheads dominate:
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
 - :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
   C-space cell of each frontier cell, sight checks),
-- :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut.
+- :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
+- :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ __all__ = [
     "grid_join_kernel",
     "mark_discs_kernel",
     "nearest_cell_kernel",
+    "nearest_distance_kernel",
 ]
 
 
@@ -552,3 +554,24 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
         if best2 < np.inf:
             out_d[q] = math.sqrt(best2)
     return out_d, out_r, out_c
+
+
+@njit(cache=True)
+def nearest_distance_kernel(points, targets):  # pragma: no cover
+    """Euclidean distance from each of ``points`` ``(N, 2)`` to the nearest of ``targets``.
+
+    ``np.hypot`` of the coordinate differences (target minus point), the minimum over the
+    targets: the floats of the numpy broadcast it replaced (the same libm ``hypot``; a
+    minimum does not depend on the order). ``targets`` must not be empty.
+    """
+    n = points.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        best = np.hypot(targets[0, 0] - px, targets[0, 1] - py)
+        for j in range(1, targets.shape[0]):
+            d = np.hypot(targets[j, 0] - px, targets[j, 1] - py)
+            best = min(best, d)
+        out[i] = best
+    return out

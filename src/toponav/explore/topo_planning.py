@@ -312,7 +312,13 @@ class FrontierPlanning:
             self._no_join = bool(goals or extra)
             return None
         path = gn.plan_path(
-            graph, links, robot_xy, goals, extra_goals=extra, unknown_bonus_m=p.unknown_bonus_m
+            graph,
+            links,
+            robot_xy,
+            goals,
+            extra_goals=extra,
+            unknown_bonus_m=p.unknown_bonus_m,
+            nodes=(ids, xy),
         )
         if path is not None and p.shortcut_waypoints:
             path = gn.shortcut_path(path, robot_xy, config_blocked, frame)
