@@ -214,3 +214,18 @@ def test_nearest_distance_equals_the_numpy_broadcast(seed):
     )
     got = pk.nearest_distance_kernel(points, targets)
     assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.0, 0.05, 0.3, 0.7]))
+def test_piece_labels_equal_the_raster_labels_at_the_cells(seed, density):
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    mask = rng.random(shape) < density
+    cells = np.flatnonzero(mask)
+    labels, sizes = pk.piece_labels_kernel(mask, cells)
+    want_labels, want_sizes, _ = components.label(mask, eight=True)
+    assert np.array_equal(labels, want_labels.ravel()[cells])
+    assert np.array_equal(sizes, want_sizes)

@@ -344,20 +344,18 @@ def fallback_targets(
     rest = np.greater(frontier, covered)  # frontier & ~covered in one pass (booleans)
     if not rest.any() or not config_free.any():
         return []
-    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
-
-    labels, sizes, _ = components.label(rest, eight=True)
-    limit_cells = sense_radius_m / frame.resolution_m
-    # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
-    # limit (a cell farther than ``limit_cells`` from C-space gets no target).
     # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
     # costs several times more).
     flat = np.flatnonzero(rest)
     rows, cols = np.divmod(flat, rest.shape[1])
+    # The pieces, labelled from their cells only (the raster is mostly empty).
+    lab, sizes = pk.piece_labels_kernel(rest, flat)
+    limit_cells = sense_radius_m / frame.resolution_m
+    # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
+    # limit (a cell farther than ``limit_cells`` from C-space gets no target).
     dist, tr, tc = pk.nearest_cell_kernel(
         np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
     )
-    lab = labels.ravel()[flat]
     # The candidates (near enough, in a piece big enough) by piece, then distance; ``order``
     # indexes the full arrays, which the pick kernel reads through it (no filtered copies).
     keep = np.flatnonzero((dist <= limit_cells) & (sizes[lab] >= min_cells))

@@ -8,8 +8,9 @@ overheads dominate:
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
-- :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
-  C-space cell of each frontier cell, sight checks),
+- :func:`piece_labels_kernel`, :func:`nearest_cell_kernel` and
+  :func:`fallback_pick_kernel`: fallback goals (frontier pieces, nearest C-space cell of
+  each frontier cell, sight checks),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
 - :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal).
 """
@@ -35,6 +36,7 @@ __all__ = [
     "mark_discs_kernel",
     "nearest_cell_kernel",
     "nearest_distance_kernel",
+    "piece_labels_kernel",
 ]
 
 
@@ -575,3 +577,49 @@ def nearest_distance_kernel(points, targets):  # pragma: no cover
             best = min(best, d)
         out[i] = best
     return out
+
+
+@njit(cache=True)
+def piece_labels_kernel(mask, cells):  # pragma: no cover
+    """8-connected components of a sparse ``mask``, from its cells only.
+
+    ``cells``: the flat indices of ``mask``'s cells in raster order (``np.flatnonzero``).
+    Returns ``(labels, sizes)``: the label of each of ``cells`` (int32, numbered from 1 in
+    the raster order of each component's first cell: those of
+    :func:`toponav.topology.components.label_kernel` at these cells) and the cell count of
+    each label (``sizes[0] = 0``). Each component is flooded once from its first cell, so
+    the cost follows the cells, not the raster (a few hundred frontier cells of ~24 000).
+    """
+    rows, cols = mask.shape
+    m = cells.shape[0]
+    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask.
+    at = np.zeros(rows * cols, np.int64)
+    for j in range(m):
+        at[cells[j]] = j + 1
+    labels = np.zeros(m, np.int32)
+    sizes = np.zeros(m + 1, np.int64)
+    stack = np.empty(m, np.int64)
+    n = 0
+    for j in range(m):
+        if labels[j] != 0:
+            continue
+        n += 1
+        labels[j] = n
+        stack[0] = j
+        top = 1
+        size = 0
+        while top > 0:
+            top -= 1
+            i = cells[stack[top]]
+            size += 1
+            r = i // cols
+            c = i - r * cols
+            for a in range(max(r - 1, 0), min(r + 2, rows)):
+                for b in range(max(c - 1, 0), min(c + 2, cols)):
+                    q = at[a * cols + b] - 1
+                    if q >= 0 and labels[q] == 0:
+                        labels[q] = n
+                        stack[top] = q
+                        top += 1
+        sizes[n] = size
+    return labels, sizes[: n + 1].copy()
