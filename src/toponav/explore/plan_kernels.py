@@ -498,6 +498,20 @@ def _square_count(table, r, c, k):  # pragma: no cover
     return table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
 
 
+@njit(cache=True, inline="always")
+def _rect_count(table, r0, r1, c0, c1):  # pragma: no cover
+    """Cells of the summed-area ``table`` in rows ``[r0, r1)`` x columns ``[c0, c1)``, clipped."""
+    rows = table.shape[0] - 1
+    cols = table.shape[1] - 1
+    r0 = max(r0, 0)
+    r1 = min(r1, rows)
+    c0 = max(c0, 0)
+    c1 = min(c1, cols)
+    if r0 >= r1 or c0 >= c1:
+        return 0
+    return table[r1, c1] - table[r0, c1] - table[r1, c0] + table[r0, c0]
+
+
 @njit(cache=True)
 def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
@@ -537,21 +551,34 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
         best2 = np.inf
         k = lo
         while k <= limit and k * k <= best2:
-            for dr in range(-k, k + 1):
-                r = r0 + dr
-                if r < 0 or r >= rows:
-                    continue
-                step = 1 if dr in (-k, k) else max(2 * k, 1)
-                for dc in range(-k, k + 1, step):
-                    c = c0 + dc
-                    if 0 <= c < cols and mask[r, c]:
-                        d2 = dr * dr + dc * dc
-                        if d2 < best2 or (
-                            d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
-                        ):
-                            best2 = d2
-                            out_r[q] = r
-                            out_c[q] = c
+            # The ring's four sides (rows r0 -+ k, then columns c0 -+ k between them), each
+            # scanned only when the table finds a cell on it: the winner is the least
+            # (distance, column, row) of the cells scanned, whatever their order.
+            for side in range(4):
+                if side < 2:
+                    r = r0 - k if side == 0 else r0 + k
+                    if (side == 1 and k == 0) or r < 0 or r >= rows:
+                        continue
+                    if _rect_count(table, r, r + 1, c0 - k, c0 + k + 1) == 0:
+                        continue
+                    c_lo, c_hi, r_lo, r_hi = max(c0 - k, 0), min(c0 + k + 1, cols), r, r + 1
+                else:
+                    c = c0 - k if side == 2 else c0 + k
+                    if k == 0 or c < 0 or c >= cols:
+                        continue
+                    if _rect_count(table, r0 - k + 1, r0 + k, c, c + 1) == 0:
+                        continue
+                    c_lo, c_hi, r_lo, r_hi = c, c + 1, max(r0 - k + 1, 0), min(r0 + k, rows)
+                for r in range(r_lo, r_hi):
+                    for c in range(c_lo, c_hi):
+                        if mask[r, c]:
+                            d2 = (r - r0) * (r - r0) + (c - c0) * (c - c0)
+                            if d2 < best2 or (
+                                d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
+                            ):
+                                best2 = d2
+                                out_r[q] = r
+                                out_c[q] = c
             k += 1
         if best2 < np.inf:
             out_d[q] = math.sqrt(best2)
