@@ -58,11 +58,11 @@ def test_frontier_mask_matches_label_and_bincount(seed, min_piece):
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 10_000), st.floats(0.5, 6.0))
-def test_count_in_discs_matches_brute_force(seed, radius_cells):
+@given(st.integers(0, 10_000), st.floats(0.0, 6.0), st.sampled_from([0.0, 0.05, 0.5, 1.0]))
+def test_count_in_discs_matches_brute_force(seed, radius_cells, density):
     rng = np.random.default_rng(seed)
     frame = GridFrame((30, 40), 0.01)
-    mask = rng.random(frame.shape) < 0.05
+    mask = rng.random(frame.shape) < density
     xy = rng.uniform([-0.02, -0.02], [0.42, 0.32], size=(12, 2))  # some points off the grid
     got = gn.count_in_discs(mask, frame, xy, radius_cells * 0.01)
     r0, c0 = frame.world_to_cell(xy[:, 0], xy[:, 1])

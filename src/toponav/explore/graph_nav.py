@@ -153,12 +153,17 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
 
 
 @functools.lru_cache(maxsize=16)
-def _disc_offsets_read_only(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """:func:`disc_offsets`, computed once per radius (read-only arrays)."""
+def _disc_rows(radius_cells: float) -> NDArray[np.int64]:
+    """Half-widths of the rows ``dr = -k .. k`` of :func:`disc_offsets` (read only, cached).
+
+    Row ``dr`` of the disc is the run of columns ``-half .. half``: ``dr**2 + dc**2 <= r**2``
+    holds on an interval of ``dc`` centred on 0.
+    """
     dr, dc = disc_offsets(radius_cells)
-    dr.setflags(write=False)
-    dc.setflags(write=False)
-    return dr, dc
+    k = math.floor(radius_cells)
+    half = np.array([int(dc[dr == d].max()) for d in range(-k, k + 1)], dtype=np.int64)
+    half.setflags(write=False)
+    return half
 
 
 def count_in_discs(
@@ -166,24 +171,21 @@ def count_in_discs(
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a sparse
-    mask is counted cell by cell; otherwise a summed-area table gives the count of the
-    bounding square in O(1), and only points whose square holds any cell pay for the exact
-    disc.
+    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`) over the
+    mask's cells bucketed by row: each row of a disc counts its run of columns by binary
+    search.
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
-    dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
-    mask = np.ascontiguousarray(mask, dtype=np.bool_)
+    rows, cols = mask.shape
     return pk.count_in_discs_kernel(
-        mask,
         np.flatnonzero(mask),
+        rows,
+        cols,
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
-        math.floor(radius_m / frame.resolution_m),
-        dr,
-        dc,
+        _disc_rows(radius_m / frame.resolution_m),
     )
 
 

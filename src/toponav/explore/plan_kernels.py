@@ -242,58 +242,54 @@ def summed_area_table(mask):  # pragma: no cover
 
 
 @njit(cache=True)
-def count_in_discs_kernel(mask, cells, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """``mask`` cells at offsets ``(dr, dc)`` (distinct, radius ``< k + 1``) of each point.
+def count_in_discs_kernel(cells, rows, cols, r0, c0, half):  # noqa: PLR0917  # pragma: no cover
+    """Cells of a ``(rows, cols)`` mask in the disc around each point ``(r0[i], c0[i])``.
 
-    ``cells``: the flat indices of ``mask``'s cells (``np.flatnonzero``). A sparse ``mask``
-    (few cells times few points, as the frontier around the graph's nodes) is counted cell by
-    cell against a stencil of the offsets; otherwise a summed-area table gives the count of
-    the ``(2k + 1)^2`` bounding square first, and only points whose square holds a cell pay
-    for the disc. Both give the same counts.
+    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
+    ``half``: the disc's rows, ``dr = -k .. k`` (``k = len(half) // 2``), each the centred
+    run of columns ``-half[dr + k] .. half[dr + k]`` (a disc's rows are such runs). The
+    cells are bucketed by row once; each disc row then counts its run of columns by two
+    binary searches in its raster row's sorted columns, so the cost follows the cells and
+    the disc's height, not the disc's area or the raster.
     """
-    rows, cols = mask.shape
+    n_cells = cells.shape[0]
+    start = np.zeros(rows + 1, np.int64)  # the cells of row r: start[r] .. start[r + 1]
+    col = np.empty(n_cells, np.int64)
+    for m in range(n_cells):
+        r = cells[m] // cols
+        col[m] = cells[m] - r * cols
+        start[r + 1] += 1
+    for r in range(rows):
+        start[r + 1] += start[r]
+    k = half.shape[0] // 2
     n_points = r0.shape[0]
     counts = np.zeros(n_points, np.int64)
-    n_cells = cells.shape[0]
-    if n_cells * n_points <= rows * cols:
-        cell_r = cells // cols
-        cell_c = cells - cell_r * cols
-        half = 0  # the stencil's half side, from the offsets themselves
-        for j in range(dr.shape[0]):
-            half = max(half, abs(dr[j]), abs(dc[j]))
-        stencil = np.zeros((2 * half + 1, 2 * half + 1), np.bool_)
-        for j in range(dr.shape[0]):
-            stencil[dr[j] + half, dc[j] + half] = True
-        for i in range(n_points):
-            r = r0[i]
-            c = c0[i]
-            n = 0
-            for m in range(n_cells):
-                a = cell_r[m] - r
-                b = cell_c[m] - c
-                if -half <= a <= half and -half <= b <= half and stencil[a + half, b + half]:
-                    n += 1
-            counts[i] = n
-        return counts
-    table = summed_area_table(mask)
     for i in range(n_points):
-        r = r0[i]
-        c = c0[i]
-        top = max(r - k, 0)
-        bottom = min(r + k + 1, rows)
-        left = max(c - k, 0)
-        right = min(c + k + 1, cols)
-        if top >= bottom or left >= right:
-            continue
-        square = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
-        if square == 0:
-            continue
         n = 0
-        for j in range(dr.shape[0]):
-            rr = r + dr[j]
-            cc = c + dc[j]
-            if 0 <= rr < rows and 0 <= cc < cols and mask[rr, cc]:
-                n += 1
+        for j in range(2 * k + 1):
+            rr = r0[i] + j - k
+            if rr < 0 or rr >= rows or start[rr] == start[rr + 1]:
+                continue
+            # The first cell of the row at column >= lo, then the first past hi.
+            lo = c0[i] - half[j]
+            hi = c0[i] + half[j]
+            a = start[rr]
+            b = start[rr + 1]
+            while a < b:
+                mid = (a + b) // 2
+                if col[mid] < lo:
+                    a = mid + 1
+                else:
+                    b = mid
+            first = a
+            b = start[rr + 1]
+            while a < b:
+                mid = (a + b) // 2
+                if col[mid] <= hi:
+                    a = mid + 1
+                else:
+                    b = mid
+            n += a - first
         counts[i] = n
     return counts
 
