@@ -144,7 +144,9 @@ def test_mark_discs_matches_brute_force(seed, radius_cells):
         for a, b in zip((r + dr).tolist(), (c + dc).tolist(), strict=True):
             if 0 <= a < rows and 0 <= b < cols:
                 want[a, b] = True
-    assert np.array_equal(pk.mark_discs_kernel(rows, cols, r0, c0, dr, dc), want)
+    assert np.array_equal(
+        pk.mark_discs_kernel(rows, cols, r0, c0, gn.disc_rows(radius_cells)), want
+    )
 
 
 def test_config_free_radii_equal_one_radius_at_a_time():

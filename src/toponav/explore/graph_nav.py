@@ -153,7 +153,7 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
 
 
 @functools.lru_cache(maxsize=16)
-def _disc_rows(radius_cells: float) -> NDArray[np.int64]:
+def disc_rows(radius_cells: float) -> NDArray[np.int64]:
     """Half-widths of the rows ``dr = -k .. k`` of :func:`disc_offsets` (read only, cached).
 
     Row ``dr`` of the disc is the run of columns ``-half .. half``: ``dr**2 + dc**2 <= r**2``
@@ -185,7 +185,7 @@ def count_in_discs(
         cols,
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
-        _disc_rows(radius_m / frame.resolution_m),
+        disc_rows(radius_m / frame.resolution_m),
     )
 
 

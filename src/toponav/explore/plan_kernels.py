@@ -295,20 +295,23 @@ def count_in_discs_kernel(cells, rows, cols, r0, c0, half):  # noqa: PLR0917  # 
 
 
 @njit(cache=True)
-def mark_discs_kernel(rows, cols, r0, c0, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """Raster ``(rows, cols)`` with the cells at offsets ``(dr, dc)`` of every point set.
+def mark_discs_kernel(rows, cols, r0, c0, half):  # pragma: no cover
+    """Raster ``(rows, cols)`` with the cells of the disc around every point set.
 
-    The discs of the goal nodes in one pass (offsets outside the raster are skipped).
+    ``half``: the disc's rows as in :func:`count_in_discs_kernel` (``dr = -k .. k``, each
+    the run of columns ``-half[dr + k] .. half[dr + k]``). The discs of the goal nodes in
+    one pass, one clipped run per disc row (cells outside the raster are skipped).
     """
     out = np.zeros((rows, cols), np.bool_)
+    k = half.shape[0] // 2
     for i in range(r0.shape[0]):
-        r = r0[i]
-        c = c0[i]
-        for j in range(dr.shape[0]):
-            rr = r + dr[j]
-            cc = c + dc[j]
-            if 0 <= rr < rows and 0 <= cc < cols:
-                out[rr, cc] = True
+        for j in range(2 * k + 1):
+            r = r0[i] + j - k
+            if r < 0 or r >= rows:
+                continue
+            line = out[r]
+            for c in range(max(c0[i] - half[j], 0), min(c0[i] + half[j] + 1, cols)):
+                line[c] = True
     return out
 
 

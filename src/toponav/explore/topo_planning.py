@@ -280,8 +280,13 @@ class FrontierPlanning:
         # The goals' positions, from the node arrays (goals keep the node order).
         goal_xy = xy[[k for k, n in enumerate(ids) if n in goals]]
         goal_r, goal_c = frame.world_to_cell(goal_xy[:, 0], goal_xy[:, 1])
+        # The goal discs (``_goal_dr``, ``_goal_dc``) as runs of columns, one per disc row.
         covered = pk.mark_discs_kernel(
-            frame.rows, frame.cols, goal_r, goal_c, self._goal_dr, self._goal_dc
+            frame.rows,
+            frame.cols,
+            goal_r,
+            goal_c,
+            gn.disc_rows(self._goal_radius_m / frame.resolution_m),
         )
         extra = {}
         targets = gn.fallback_targets(
