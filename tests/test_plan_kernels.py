@@ -231,3 +231,25 @@ def test_piece_labels_equal_the_raster_labels_at_the_cells(seed, density):
     want_labels, want_sizes, _ = components.label(mask, eight=True)
     assert np.array_equal(labels, want_labels.ravel()[cells])
     assert np.array_equal(sizes, want_sizes)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.3, 0.5, 0.6, 0.8]))
+def test_reachable_part_is_the_seeds_components(seed, density):
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    mask = rng.random(shape) < density
+    n = int(rng.integers(0, 5))
+    seed_r = rng.integers(-2, shape[0] + 2, n).astype(np.int64)  # some seeds off the raster
+    seed_c = rng.integers(-2, shape[1] + 2, n).astype(np.int64)
+    labels, sizes, _ = components.label(mask, eight=True)
+    keep = np.zeros(len(sizes), dtype=bool)
+    for r, c in zip(seed_r.tolist(), seed_c.tolist(), strict=True):
+        if 0 <= r < shape[0] and 0 <= c < shape[1]:
+            keep[labels[r, c]] = True
+    keep[0] = False
+    part, found = pk.reachable_kernel(mask, seed_r, seed_c)
+    assert found == bool(keep.any())
+    assert np.array_equal(part, keep[labels])

@@ -12,7 +12,8 @@ overheads dominate:
   :func:`fallback_pick_kernel`: fallback goals (frontier pieces, nearest C-space cell of
   each frontier cell, sight checks),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
-- :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal).
+- :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
+- :func:`reachable_kernel`: the part of C-space the robot's joins reach.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ __all__ = [
     "nearest_cell_kernel",
     "nearest_distance_kernel",
     "piece_labels_kernel",
+    "reachable_kernel",
 ]
 
 
@@ -649,3 +651,68 @@ def piece_labels_kernel(mask, cells):  # pragma: no cover
                         top += 1
         sizes[n] = size
     return labels, sizes[: n + 1].copy()
+
+
+@njit(cache=True)
+def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
+    """The 8-connected components of ``mask`` that hold any of the seed cells.
+
+    Seeds outside the raster or off ``mask`` are skipped. Returns ``(part, found)``:
+    ``found`` is whether any seed lay on ``mask``. A scanline flood fill (each run of cells
+    is filled whole, then the rows above and below are scanned one column past its ends
+    for new runs): the cells of ``labels == k`` for the seeds' labels ``k`` of
+    :func:`toponav.topology.components.label_kernel`, without labelling the whole raster.
+    """
+    rows, cols = mask.shape
+    # 0 off the mask, 1 on it and not reached yet, 2 reached: one read per test.
+    state = mask.view(np.uint8).copy()
+    found = False
+    # A cell is pushed at most once per filled run of the rows above and below whose window
+    # holds it: at most twice from each (the windows of a row's runs overlap by one column).
+    stack_r = np.empty(4 * rows * cols + 1, np.int64)
+    stack_c = np.empty(4 * rows * cols + 1, np.int64)
+    for s in range(seed_r.shape[0]):
+        r = seed_r[s]
+        c = seed_c[s]
+        if r < 0 or r >= rows or c < 0 or c >= cols or state[r, c] == 0:
+            continue
+        found = True
+        stack_r[0] = r
+        stack_c[0] = c
+        top = 1
+        while top > 0:
+            top -= 1
+            r = stack_r[top]
+            c = stack_c[top]
+            line = state[r]
+            if line[c] != 1:
+                continue
+            lo = c
+            while lo > 0 and line[lo - 1] == 1:
+                lo -= 1
+            hi = c
+            while hi < cols - 1 and line[hi + 1] == 1:
+                hi += 1
+            for j in range(lo, hi + 1):
+                line[j] = 2
+            # New runs in the rows above and below, diagonal neighbours included.
+            for a in (r - 1, r + 1):
+                if a < 0 or a >= rows:
+                    continue
+                near = state[a]
+                j = max(lo - 1, 0)
+                end = min(hi + 1, cols - 1)
+                while j <= end:
+                    if near[j] == 1:
+                        stack_r[top] = a
+                        stack_c[top] = j
+                        top += 1
+                        while j <= end and near[j] == 1:
+                            j += 1
+                    else:
+                        j += 1
+    part = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            part[r, c] = state[r, c] == 2
+    return part, found

@@ -332,15 +332,9 @@ class FrontierPlanning:
 
 def _reachable_part(config, graph, links, robot_xy, frame):
     """The 8-connected components of ``config`` holding the robot or a node it joins."""
-    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
-
-    labels, sizes, _ = components.label(config, eight=True)
-    keep = np.zeros(len(sizes), dtype=bool)
     nodes = graph.nodes
     xs = np.array([robot_xy[0]] + [nodes[node]["x"] for node, _dist in links], dtype=float)
     ys = np.array([robot_xy[1]] + [nodes[node]["y"] for node, _dist in links], dtype=float)
-    for r, c in zip(*(a.tolist() for a in frame.world_to_cell(xs, ys)), strict=True):
-        if 0 <= r < frame.rows and 0 <= c < frame.cols:
-            keep[labels[r, c]] = True
-    keep[0] = False
-    return components.select_kernel(labels, keep) if keep.any() else config
+    r, c = frame.world_to_cell(xs, ys)
+    part, found = pk.reachable_kernel(np.ascontiguousarray(config, dtype=np.bool_), r, c)
+    return part if found else config
