@@ -144,6 +144,13 @@ def frontier_mask(
     )
 
 
+def _point_image(frame: GridFrame, x_m: float, y_m: float) -> tuple[float, float]:
+    """``frame.world_to_image`` of one point: the same float operations, no array calls."""
+    ox, oy = frame.origin_xy_m
+    res = frame.resolution_m
+    return (float(x_m) - ox) / res, frame.rows - (float(y_m) - oy) / res
+
+
 def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Row and column offsets of the cells whose centres lie within ``radius_cells``."""
     k = math.floor(radius_cells)
@@ -167,17 +174,22 @@ def disc_rows(radius_cells: float) -> NDArray[np.int64]:
 
 
 def count_in_discs(
-    mask: NDArray[np.bool_], frame: GridFrame, xy_m: NDArray[np.float64], radius_m: float
+    mask: NDArray[np.bool_],
+    frame: GridFrame,
+    xy_m: NDArray[np.float64],
+    radius_m: float,
+    *,
+    cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
     One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`) over the
     mask's cells bucketed by row: each row of a disc counts its run of columns by binary
-    search.
+    search. ``cells``: ``frame.world_to_cell`` of ``xy_m`` when the caller has it.
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
-    r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
+    r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1]) if cells is None else cells
     rows, cols = mask.shape
     return pk.count_in_discs_kernel(
         np.flatnonzero(mask),
@@ -197,6 +209,7 @@ def goal_node_scores(
     radius_m: float,
     min_cells: int,
     nodes: tuple[list, NDArray[np.float64]] | None = None,
+    node_cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> dict:
     """Goal nodes and their frontier counts: nodes with ``>= min_cells`` frontier cells nearby.
 
@@ -214,6 +227,8 @@ def goal_node_scores(
         Fewest frontier cells that make a node worth visiting.
     nodes : tuple, optional
         :func:`node_arrays` of ``graph`` when the caller has them already.
+    node_cells : tuple of ndarray, optional
+        ``frame.world_to_cell`` of the node positions when the caller has it.
 
     Returns
     -------
@@ -221,7 +236,7 @@ def goal_node_scores(
         ``{node: frontier cell count}`` for the goal nodes only.
     """
     ids, xy = node_arrays(graph) if nodes is None else nodes
-    counts = count_in_discs(frontier, frame, xy, radius_m)
+    counts = count_in_discs(frontier, frame, xy, radius_m, cells=node_cells)
     return {n: int(k) for n, k in zip(ids, counts.tolist(), strict=True) if k >= min_cells}
 
 
@@ -254,7 +269,7 @@ def join_candidates(
         return []
     d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
     order = np.argsort(d, kind="stable")[:max_candidates]
-    u0, v0 = (float(a) for a in frame.world_to_image(xy_m[0], xy_m[1]))
+    u0, v0 = _point_image(frame, xy_m[0], xy_m[1])
     if node_uv is None:
         u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
     else:
@@ -293,7 +308,8 @@ def join_by_grid_path(
         the point, ordered from the node towards the point.
     """
     rows, cols = frame.shape
-    r0, c0 = (int(a) for a in frame.world_to_cell(*xy_m))
+    u0, v0 = _point_image(frame, xy_m[0], xy_m[1])
+    r0, c0 = math.floor(v0), math.floor(u0)
     if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
         return None
     nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
@@ -309,7 +325,8 @@ def join_by_grid_path(
     found, corners = pk.grid_join_kernel(config, node_at, r0, c0)
     if found < 0:
         return None
-    pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners.tolist()]
+    xs, ys = frame.cell_to_world(corners[:, 0], corners[:, 1])  # all corners at once
+    pts = list(zip(xs.tolist(), ys.tolist(), strict=True))
     pts[0] = (float(xy_m[0]), float(xy_m[1]))
     node = node_ids[found]
     pts[-1] = (float(node_xy_m[found, 0]), float(node_xy_m[found, 1]))
@@ -364,10 +381,11 @@ def fallback_targets(
     order = keep[np.lexsort((dist[keep], lab[keep]))]
     # The sight checks of the candidates, nearest first per piece, in one numba pass.
     picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
-    targets = []
-    for row, col, k in picked.tolist():
-        x, y = frame.cell_to_world(row, col)
-        targets.append(((float(x), float(y)), int(sizes[k])))
+    xs, ys = frame.cell_to_world(picked[:, 0], picked[:, 1])  # all targets at once
+    targets = [
+        ((x, y), int(sizes[k]))
+        for x, y, k in zip(xs.tolist(), ys.tolist(), picked[:, 2].tolist(), strict=True)
+    ]
     targets.sort(key=lambda t: -t[1])
     return targets
 

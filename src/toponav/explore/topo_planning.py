@@ -12,6 +12,7 @@ explorer's state; it is not an explorer on its own.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -246,6 +247,10 @@ class FrontierPlanning:
         p = self.params
         frame = grid.frame
         ids, xy = gn.node_arrays(graph)
+        # The nodes' image coordinates (for every join_candidates below) and their cells
+        # (``frame.world_to_cell`` is the floor of the same coordinates).
+        uv = frame.world_to_image(xy[:, 0], xy[:, 1])
+        node_cells = (np.floor(uv[1]).astype(np.int64), np.floor(uv[0]).astype(np.int64))
         goals = gn.goal_node_scores(
             graph,
             frontier,
@@ -253,6 +258,7 @@ class FrontierPlanning:
             radius_m=self._goal_radius_m,
             min_cells=p.min_goal_cells,
             nodes=(ids, xy),
+            node_cells=node_cells,
         )
         robot_xy = (obs.pose.x_m, obs.pose.y_m)
         # Join the robot through known free space first; a robot pressed against a wall
@@ -261,8 +267,8 @@ class FrontierPlanning:
         links: list = []
         # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
         body = self._body_radius_cells
-        uv = frame.world_to_image(xy[:, 0], xy[:, 1])  # for every join_candidates below
-        r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
+        u, v = self._uv(*robot_xy)  # frame.world_to_cell of the robot, without array calls
+        r, c = math.floor(v), math.floor(u)
         for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
             blocked = blocked_of()
             blocked[r, c] = False
@@ -277,9 +283,9 @@ class FrontierPlanning:
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
             config = _reachable_part(config, graph, links, robot_xy, frame)
-        # The goals' positions, from the node arrays (goals keep the node order).
-        goal_xy = xy[[k for k, n in enumerate(ids) if n in goals]]
-        goal_r, goal_c = frame.world_to_cell(goal_xy[:, 0], goal_xy[:, 1])
+        # The goals' cells, from the node cells (goals keep the node order).
+        is_goal = [k for k, n in enumerate(ids) if n in goals]
+        goal_r, goal_c = node_cells[0][is_goal], node_cells[1][is_goal]
         # The goal discs (``_goal_dr``, ``_goal_dc``) as runs of columns, one per disc row.
         covered = pk.mark_discs_kernel(
             frame.rows,
