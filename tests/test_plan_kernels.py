@@ -227,7 +227,7 @@ def test_piece_labels_equal_the_raster_labels_at_the_cells(seed, density):
     shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
     mask = rng.random(shape) < density
     cells = np.flatnonzero(mask)
-    labels, sizes = pk.piece_labels_kernel(mask, cells)
+    labels, sizes = pk.piece_labels_kernel(shape[0], shape[1], cells)
     want_labels, want_sizes, _ = components.label(mask, eight=True)
     assert np.array_equal(labels, want_labels.ravel()[cells])
     assert np.array_equal(sizes, want_sizes)
@@ -253,3 +253,32 @@ def test_reachable_part_is_the_seeds_components(seed, density):
     part, found = pk.reachable_kernel(mask, seed_r, seed_c)
     assert found == bool(keep.any())
     assert np.array_equal(part, keep[labels])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 6), st.integers(1, 4))
+def test_fallback_kernel_equals_its_steps_in_numpy(seed, min_cells, tries):
+    # The reference: the whole-raster steps (labels, nearest cells, lexsort, sight checks).
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    frontier = rng.random(shape) < 0.2
+    covered = rng.random(shape) < 0.3
+    config = rng.random(shape) < 0.1
+    blocked = rng.random(shape) < 0.3
+    limit = float(rng.uniform(0.0, 8.0))
+    rest = frontier & ~covered
+    labels, sizes, _ = components.label(rest, eight=True)
+    flat = np.flatnonzero(rest)
+    rows, cols = np.divmod(flat, shape[1])
+    dist, tr, tc = pk.nearest_cell_kernel(config, rows, cols, limit)
+    lab = labels.ravel()[flat]
+    keep = np.flatnonzero((dist <= limit) & (sizes[lab] >= min_cells))
+    order = keep[np.lexsort((dist[keep], lab[keep]))]
+    want = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, blocked, tries)
+    picked, got_sizes = pk.fallback_kernel(
+        frontier, covered, config, blocked, limit, min_cells, tries
+    )
+    assert np.array_equal(picked, want)
+    assert np.array_equal(got_sizes, sizes)

@@ -341,10 +341,11 @@ def fallback_targets(
     covered: NDArray[np.bool_],
     frame: GridFrame,
     *,
-    free: NDArray[np.bool_],
+    free: NDArray[np.bool_] | None = None,
     sense_radius_m: float,
     min_cells: int,
     tries_per_piece: int = 8,
+    blocked: NDArray[np.bool_] | None = None,
 ) -> list[tuple[tuple[float, float], int]]:
     """Targets for frontier pieces that no goal node covers.
 
@@ -353,34 +354,24 @@ def fallback_targets(
     one of its cells, for the piece cell closest to configuration space that is within
     ``sense_radius_m`` of it *and in sight* of it (the straight line runs through known free
     cells, so a sonar there can see it; a frontier on the far side of a wall is no target).
-    Up to ``tries_per_piece`` cells per piece are tried, nearest first.
+    Up to ``tries_per_piece`` cells per piece are tried, nearest first. The known free cells
+    are given as ``free`` or as their complement ``blocked`` (what the sight lines test).
 
     Returns
     -------
     list of ((x_m, y_m), cells)
         Target world positions and the size of the frontier piece, largest piece first.
     """
-    rest = np.greater(frontier, covered)  # frontier & ~covered in one pass (booleans)
-    if not rest.any() or not config_free.any():
-        return []
-    # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
-    # costs several times more).
-    flat = np.flatnonzero(rest)
-    rows, cols = np.divmod(flat, rest.shape[1])
-    # The pieces, labelled from their cells only (the raster is mostly empty).
-    lab, sizes = pk.piece_labels_kernel(rest, flat)
-    limit_cells = sense_radius_m / frame.resolution_m
-    # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
-    # limit (a cell farther than ``limit_cells`` from C-space gets no target).
-    dist, tr, tc = pk.nearest_cell_kernel(
-        np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
+    # One numba pass: pieces, nearest C-space cells, candidate order and sight checks.
+    picked, sizes = pk.fallback_kernel(
+        np.ascontiguousarray(frontier, dtype=np.bool_),
+        np.ascontiguousarray(covered, dtype=np.bool_),
+        np.ascontiguousarray(config_free, dtype=np.bool_),
+        np.ascontiguousarray(~free if blocked is None else blocked, dtype=np.bool_),
+        sense_radius_m / frame.resolution_m,
+        min_cells,
+        tries_per_piece,
     )
-    # The candidates (near enough, in a piece big enough) by piece, then distance; ``order``
-    # indexes the full arrays, which the pick kernel reads through it (no filtered copies).
-    keep = np.flatnonzero((dist <= limit_cells) & (sizes[lab] >= min_cells))
-    order = keep[np.lexsort((dist[keep], lab[keep]))]
-    # The sight checks of the candidates, nearest first per piece, in one numba pass.
-    picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
     xs, ys = frame.cell_to_world(picked[:, 0], picked[:, 1])  # all targets at once
     targets = [
         ((x, y), int(sizes[k]))

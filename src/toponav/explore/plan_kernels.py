@@ -8,9 +8,9 @@ overheads dominate:
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
-- :func:`piece_labels_kernel`, :func:`nearest_cell_kernel` and
-  :func:`fallback_pick_kernel`: fallback goals (frontier pieces, nearest C-space cell of
-  each frontier cell, sight checks),
+- :func:`fallback_kernel`: fallback goals (frontier pieces by :func:`piece_labels_kernel`,
+  nearest C-space cell of each frontier cell by :func:`nearest_cell_kernel`, sight checks
+  by :func:`fallback_pick_kernel`),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
 - :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
 - :func:`reachable_kernel`: the part of C-space the robot's joins reach.
@@ -31,6 +31,7 @@ __all__ = [
     "config_free_fast",
     "config_free_radii",
     "count_in_discs_kernel",
+    "fallback_kernel",
     "fallback_pick_kernel",
     "frontier_mask_kernel",
     "grid_join_kernel",
@@ -608,17 +609,16 @@ def nearest_distance_kernel(points, targets):  # pragma: no cover
 
 
 @njit(cache=True)
-def piece_labels_kernel(mask, cells):  # pragma: no cover
-    """8-connected components of a sparse ``mask``, from its cells only.
+def piece_labels_kernel(rows, cols, cells):  # pragma: no cover
+    """8-connected components of a sparse ``(rows, cols)`` mask, from its cells only.
 
-    ``cells``: the flat indices of ``mask``'s cells in raster order (``np.flatnonzero``).
+    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
     Returns ``(labels, sizes)``: the label of each of ``cells`` (int32, numbered from 1 in
     the raster order of each component's first cell: those of
     :func:`toponav.topology.components.label_kernel` at these cells) and the cell count of
     each label (``sizes[0] = 0``). Each component is flooded once from its first cell, so
     the cost follows the cells, not the raster (a few hundred frontier cells of ~24 000).
     """
-    rows, cols = mask.shape
     m = cells.shape[0]
     # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask.
     at = np.zeros(rows * cols, np.int64)
@@ -716,3 +716,64 @@ def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
         for c in range(cols):
             part[r, c] = state[r, c] == 2
     return part, found
+
+
+@njit(cache=True)
+def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries):  # noqa: PLR0917  # pragma: no cover
+    """The fallback targets of :func:`toponav.explore.graph_nav.fallback_targets`, one call.
+
+    The frontier cells outside ``covered`` (scanned 8 cells, one 64-bit word, at a time),
+    their 8-connected pieces (:func:`piece_labels_kernel`), the nearest ``config`` cell of
+    each within ``limit`` (:func:`nearest_cell_kernel`); the candidates near enough and in
+    pieces of at least ``min_cells`` cells, by piece label and then distance (stable: the
+    order of ``np.lexsort((dist, label))``), go to the sight checks of
+    :func:`fallback_pick_kernel` against ``blocked``. Returns ``(picked, sizes)``: rows
+    ``(target row, target col, label)`` and the cell count of each label.
+    """
+    rows, cols = frontier.shape
+    n = rows * cols
+    f = frontier.ravel()
+    g = covered.ravel()
+    cells = np.empty(n, np.int64)
+    m = 0
+    whole = n - n % 8
+    fw = f[:whole].view(np.uint64)
+    gw = g[:whole].view(np.uint64)
+    for w in range(fw.shape[0]):
+        if fw[w] & ~gw[w] != 0:  # booleans are bytes 0 or 1: a byte-wise "and not"
+            for i in range(8 * w, 8 * w + 8):
+                if f[i] and not g[i]:
+                    cells[m] = i
+                    m += 1
+    for i in range(whole, n):
+        if f[i] and not g[i]:
+            cells[m] = i
+            m += 1
+    cells = cells[:m]
+    cell_r = cells // cols
+    cell_c = cells - cell_r * cols
+    lab, sizes = piece_labels_kernel(rows, cols, cells)
+    dist, tr, tc = nearest_cell_kernel(config, cell_r, cell_c, limit)
+    # The candidates grouped by label (a counting sort keeps the raster order within a
+    # label), then each group stably sorted by distance.
+    n_labels = sizes.shape[0]
+    start = np.zeros(n_labels + 1, np.int64)
+    for j in range(m):
+        if dist[j] <= limit and sizes[lab[j]] >= min_cells:
+            start[lab[j] + 1] += 1
+    for k in range(n_labels):
+        start[k + 1] += start[k]
+    order = np.empty(start[n_labels], np.int64)
+    fill = start[:n_labels].copy()
+    for j in range(m):
+        if dist[j] <= limit and sizes[lab[j]] >= min_cells:
+            order[fill[lab[j]]] = j
+            fill[lab[j]] += 1
+    for k in range(1, n_labels):
+        a = start[k]
+        b = start[k + 1]
+        if b - a > 1:
+            group = order[a:b].copy()
+            order[a:b] = group[np.argsort(dist[group], kind="mergesort")]
+    picked = fallback_pick_kernel(cell_r, cell_c, lab, order, tr, tc, blocked, tries)
+    return picked, sizes

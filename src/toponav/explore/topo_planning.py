@@ -209,8 +209,8 @@ class FrontierPlanning:
             cautious,
         )
         # The robot joins the graph through the passable cells (~blocked) with its bare body
-        # (_choose_path): the same blocked raster, so both C-spaces come from one row-distance
-        # pass.
+        # (_choose_path): the same blocked raster, so both C-spaces come from one pass of
+        # row-wise clear runs.
         config, join_free = pk.config_free_radii(blocked, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         # build_graph's graph is simple already (one edge per node pair, no self-loop, a
@@ -232,7 +232,7 @@ class FrontierPlanning:
         path = self._choose_path(
             graph,
             frontier=frontier,
-            free=~blocked,
+            blocked=blocked,
             occupied=occupied,
             config=config,
             join_free=join_free,
@@ -242,7 +242,7 @@ class FrontierPlanning:
         return path, frontier, unknown
 
     def _choose_path(
-        self, graph, *, frontier, free, occupied, config, join_free, grid, obs
+        self, graph, *, frontier, blocked, occupied, config, join_free, grid, obs
     ) -> gn.PlannedPath | None:
         p = self.params
         frame = grid.frame
@@ -270,10 +270,16 @@ class FrontierPlanning:
         u, v = self._uv(*robot_xy)  # frame.world_to_cell of the robot, without array calls
         r, c = math.floor(v), math.floor(u)
         for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
-            blocked = blocked_of()
-            blocked[r, c] = False
+            join_blocked = blocked_of()
+            join_blocked[r, c] = False
             links = gn.join_candidates(
-                robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates, node_uv=uv
+                robot_xy,
+                ids,
+                xy,
+                join_blocked,
+                frame,
+                max_candidates=p.join_candidates,
+                node_uv=uv,
             )
             if links:
                 break
@@ -300,7 +306,7 @@ class FrontierPlanning:
             config,
             covered,
             frame,
-            free=free,
+            blocked=blocked,
             sense_radius_m=p.fallback_radius_fraction * self._sense_m,
             min_cells=p.min_goal_cells,
         )
