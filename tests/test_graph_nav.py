@@ -273,3 +273,16 @@ def test_shortcut_path_skips_waypoints_in_sight_and_keeps_corners():
     assert short.goal == 5
     assert short.goal_xy_m == goal
     assert short.length_m == pytest.approx(math.dist(start, corner) + math.dist(corner, goal))
+
+
+def test_node_arrays_follow_the_graph_order():
+    g = _graph({5: (0.5, 1.5), 2: (1, 2), "a": (0.25, -3.0)}, [(5, 2)])
+    g.remove_node(2)
+    g.add_node(2, x=4.0, y=0.125)  # re-added: now last
+    ids, xy = gn.node_arrays(g)
+    assert ids == [5, "a", 2]
+    assert xy.dtype == np.float64
+    assert xy.tolist() == [[0.5, 1.5], [0.25, -3.0], [4.0, 0.125]]
+    ids, xy = gn.node_arrays(nx.Graph())
+    assert ids == []
+    assert xy.shape == (0, 2)

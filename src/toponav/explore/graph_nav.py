@@ -103,10 +103,15 @@ def _edge_length(graph: nx.Graph, u: object, v: object, stored: float | None) ->
 
 def node_arrays(graph: nx.Graph) -> tuple[list, NDArray[np.float64]]:
     """Node ids in graph order and their world positions, shape ``(N, 2)``."""
-    data = list(graph.nodes(data=True))
-    ids = [n for n, _ in data]
-    xy = np.array([(a["x"], a["y"]) for _, a in data], dtype=float)
-    return ids, xy.reshape(-1, 2)
+    # From the node dict networkx documents for subclasses (``_node``, what
+    # ``graph.nodes(data=True)`` iterates), through one flat list of floats: a third of
+    # the cost of converting a list of pairs.
+    nodes = graph._node
+    flat = []
+    for a in nodes.values():
+        flat.append(a["x"])
+        flat.append(a["y"])
+    return list(nodes), np.array(flat, dtype=float).reshape(-1, 2)
 
 
 def dilate8(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
