@@ -272,22 +272,24 @@ def join_candidates(
     """
     if len(node_ids) == 0:
         return []
-    d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
-    order = np.argsort(d, kind="stable")[:max_candidates]
     u0, v0 = _point_image(frame, xy_m[0], xy_m[1])
     if node_uv is None:
-        u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
-    else:
-        u1, v1 = node_uv[0][order], node_uv[1][order]
-    # The kernel itself: ``blocked`` is a boolean raster and the points are finite.
-    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    links = []
-    for k, i in enumerate(order.tolist()):
-        if d[i] > max_distance_m:
-            break
-        if segment_is_clear_kernel(blocked, u0, v0, float(u1[k]), float(v1[k])):
-            links.append((node_ids[i], float(d[i])))
-    return links
+        node_uv = frame.world_to_image(node_xy_m[:, 0], node_xy_m[:, 1])
+    # One numba call: distances, stable order, the exact traversal of each segment
+    # (``blocked`` a boolean raster, the points finite).
+    idx, dist = pk.join_kernel(
+        np.ascontiguousarray(blocked, dtype=np.bool_),
+        np.ascontiguousarray(node_xy_m, dtype=float),
+        float(xy_m[0]),
+        float(xy_m[1]),
+        u0,
+        v0,
+        np.asarray(node_uv[0], dtype=float),
+        np.asarray(node_uv[1], dtype=float),
+        int(max_candidates),
+        float(max_distance_m),
+    )
+    return [(node_ids[i], d) for i, d in zip(idx.tolist(), dist.tolist(), strict=True)]
 
 
 def join_by_grid_path(

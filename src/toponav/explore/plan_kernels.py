@@ -13,7 +13,8 @@ overheads dominate:
   by :func:`fallback_pick_kernel`),
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
 - :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
-- :func:`reachable_kernel`: the part of C-space the robot's joins reach.
+- :func:`reachable_kernel`: the part of C-space the robot's joins reach,
+- :func:`join_kernel`: the straight joins of a point to its nearest nodes.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ __all__ = [
     "fallback_pick_kernel",
     "frontier_mask_kernel",
     "grid_join_kernel",
+    "join_kernel",
     "mark_discs_kernel",
     "nearest_cell_kernel",
     "nearest_distance_kernel",
@@ -777,3 +779,31 @@ def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries)
             order[a:b] = group[np.argsort(dist[group], kind="mergesort")]
     picked = fallback_pick_kernel(cell_r, cell_c, lab, order, tr, tc, blocked, tries)
     return picked, sizes
+
+
+@njit(cache=True)
+def join_kernel(blocked, node_xy, x, y, u0, v0, node_u, node_v, max_candidates, max_distance):  # noqa: PLR0917  # pragma: no cover
+    """The clear straight links of :func:`toponav.explore.graph_nav.join_candidates`.
+
+    Distances ``np.hypot(node - point)`` (the same libm ``hypot``), the ``max_candidates``
+    nearest nodes by a stable sort, tried in that order up to ``max_distance``; a node is
+    linked when the segment from ``(u0, v0)`` to its image coordinates crosses no
+    ``blocked`` cell (:func:`toponav.raycast.segment_is_clear`). Returns the linked nodes'
+    indices and distances, nearest first.
+    """
+    n = node_xy.shape[0]
+    d = np.empty(n)
+    for i in range(n):
+        d[i] = np.hypot(node_xy[i, 0] - x, node_xy[i, 1] - y)
+    order = np.argsort(d, kind="mergesort")[:max_candidates]
+    idx = np.empty(order.shape[0], np.int64)
+    dist = np.empty(order.shape[0])
+    m = 0
+    for i in order:
+        if d[i] > max_distance:
+            break
+        if segment_is_clear(blocked, u0, v0, node_u[i], node_v[i]):
+            idx[m] = i
+            dist[m] = d[i]
+            m += 1
+    return idx[:m], dist[:m]
