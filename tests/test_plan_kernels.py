@@ -282,3 +282,29 @@ def test_fallback_kernel_equals_its_steps_in_numpy(seed, min_cells, tries):
     )
     assert np.array_equal(picked, want)
     assert np.array_equal(got_sizes, sizes)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 8), st.floats(0.05, 3.0))
+def test_join_candidates_try_the_nearest_nodes_in_order(seed, max_candidates, max_distance_m):
+    # The reference: stable order by distance, then the exact traversal of each segment.
+    rng = np.random.default_rng(seed)
+    frame = GridFrame((25, 30), 0.05)
+    blocked = rng.random(frame.shape) < 0.08
+    xy = rng.uniform([0.0, 0.0], [1.5, 1.25], size=(int(rng.integers(1, 15)), 2))
+    xy[1::3] = xy[0]  # ties in distance
+    ids = [f"n{i}" for i in range(len(xy))]
+    point = (float(rng.uniform(0.0, 1.5)), float(rng.uniform(0.0, 1.25)))
+    d = np.hypot(xy[:, 0] - point[0], xy[:, 1] - point[1])
+    u0, v0 = frame.world_to_image(point[0], point[1])
+    want = []
+    for i in np.argsort(d, kind="stable")[:max_candidates].tolist():
+        if d[i] > max_distance_m:
+            break
+        u1, v1 = frame.world_to_image(xy[i, 0], xy[i, 1])
+        if segment_is_clear(blocked, float(u0), float(v0), float(u1), float(v1)):
+            want.append((ids[i], float(d[i])))
+    got = gn.join_candidates(
+        point, ids, xy, blocked, frame, max_candidates=max_candidates, max_distance_m=max_distance_m
+    )
+    assert got == want
