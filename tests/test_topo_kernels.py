@@ -159,3 +159,34 @@ def test_step_kernels_give_what_the_separate_readings_give(seed):
     assert got[0] == travel
     assert (index, *follow_outcome(index, 1, *got[1:])) == ref
     assert np.array_equal(echo_b, echo_ref)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 6), st.integers(1, 3))
+def test_visits_count_the_whole_grid_frontier_in_the_disc(seed, min_piece, strikes):
+    # The reference: the frontier mask of the whole grid, read at the disc's cells.
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(3, 45)), int(rng.integers(3, 45)))
+    lo = rng.choice([-1.0, 0.0, 1.0], size=shape, p=rng.dirichlet([1, 1, 1]))
+    ignored = rng.random(shape) < 0.05
+    visits = rng.integers(0, 3, shape).astype(np.int16)
+    r, c = int(rng.integers(-3, shape[0] + 3)), int(rng.integers(-3, shape[1] + 3))
+    dr, dc = gn.disc_offsets(float(rng.uniform(0.0, 8.0)))
+    limit = 3
+    free = lo < FREE_THR
+    unknown = ~(free | (lo > OCC_THR))
+    frontier = gn.frontier_mask(free, unknown, ignored, min_piece_cells=min_piece)
+    want_visits, want_ignored = visits.copy(), ignored.copy()
+    want_added = 0
+    for a, b in zip((r + dr).tolist(), (c + dc).tolist(), strict=True):
+        if 0 <= a < shape[0] and 0 <= b < shape[1] and frontier[a, b]:
+            want_visits[a, b] += strikes
+            if want_visits[a, b] >= limit:
+                want_added += int(not want_ignored[a, b])
+                want_ignored[a, b] = True
+    added = tk.visit_kernel(
+        lo, ignored, visits, r, c, dr, dc, FREE_THR, OCC_THR, min_piece, strikes, limit
+    )
+    assert added == want_added
+    assert np.array_equal(visits, want_visits)
+    assert np.array_equal(ignored, want_ignored)

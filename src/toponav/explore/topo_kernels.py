@@ -9,6 +9,7 @@ the 32 ms steps where the explorer only follows its plan:
   (constants packed by :func:`step_constants`; a kernel call costs per argument),
 - :func:`expose_kernel`: exposure time of frontier cells in sight, giving up stale ones,
 - :func:`frontier_count_kernel`: frontier cells in a disc (is a goal still worth it?),
+- :func:`visit_kernel`: a visit to the frontier cells in the disc of a goal reached,
 - :func:`segment_blocked_kernel`: does a known obstacle come within a body radius of the
   segment ahead (has the map changed under the plan?).
 
@@ -32,6 +33,7 @@ from toponav.explore.motion import (
     normal_readings_kernel,
     swept_travel_kernel,
 )
+from toponav.explore.plan_kernels import frontier_mask_kernel
 from toponav.raycast import segment_is_clear
 
 __all__ = [
@@ -43,6 +45,7 @@ __all__ = [
     "normal_step_kernel",
     "segment_blocked_kernel",
     "step_constants",
+    "visit_kernel",
 ]
 
 
@@ -367,3 +370,55 @@ def segment_blocked_kernel(lo, echo, occ_thr, u0, v0, u1, v1, radius):  # noqa: 
             if eu * eu + ev * ev < limit * limit:
                 return True
     return False
+
+
+@njit(cache=True)
+def visit_kernel(lo, ignored, visits, r, c, dr, dc, free_thr, occ_thr, min_piece, strikes, limit):  # noqa: PLR0917  # pragma: no cover
+    """Visit bookkeeping of :meth:`FrontierPlanning._count_visit` around cell ``(r, c)``.
+
+    The frontier cells (:func:`toponav.explore.plan_kernels.frontier_mask_kernel` with
+    ``min_piece``) at the disc offsets ``(dr, dc)`` count ``strikes`` visits; those with
+    ``limit`` visits or more are given up (``ignored``). The frontier is that of a window
+    ``max(min_piece, 1) + 2`` cells past the disc, which equals the whole grid's inside the
+    disc (a cell's mark reads its 3 x 3 neighbours, and whether its piece has ``min_piece``
+    cells is decided by the piece's cells within ``min_piece - 1`` of it). Returns the
+    number of cells newly given up.
+    """
+    rows, cols = lo.shape
+    r_lo, r_hi, c_lo, c_hi = rows, -1, cols, -1
+    for i in range(dr.shape[0]):
+        rr = r + dr[i]
+        cc = c + dc[i]
+        if 0 <= rr < rows and 0 <= cc < cols:
+            r_lo, r_hi = min(r_lo, rr), max(r_hi, rr)
+            c_lo, c_hi = min(c_lo, cc), max(c_hi, cc)
+    if r_hi < 0:
+        return 0
+    margin = max(min_piece, 1) + 2
+    top = max(r_lo - margin, 0)
+    left = max(c_lo - margin, 0)
+    h = min(r_hi + margin + 1, rows) - top
+    w = min(c_hi + margin + 1, cols) - left
+    free = np.empty((h, w), np.bool_)
+    unknown = np.empty((h, w), np.bool_)
+    ign = np.empty((h, w), np.bool_)
+    for a in range(h):
+        for b in range(w):
+            val = lo[top + a, left + b]
+            f = val < free_thr
+            free[a, b] = f
+            unknown[a, b] = not (f or val > occ_thr)
+            ign[a, b] = ignored[top + a, left + b]
+    window = frontier_mask_kernel(free, unknown, ign, min_piece)
+    added = 0
+    for i in range(dr.shape[0]):
+        rr = r + dr[i]
+        cc = c + dc[i]
+        if not (0 <= rr < rows and 0 <= cc < cols) or not window[rr - top, cc - left]:
+            continue
+        visits[rr, cc] += strikes
+        if visits[rr, cc] >= limit:
+            if not ignored[rr, cc]:
+                added += 1
+            ignored[rr, cc] = True
+    return added

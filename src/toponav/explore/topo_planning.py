@@ -53,30 +53,21 @@ class FrontierPlanning:
         After ``max_goal_visits`` visits they are given up: the guarantee that no goal can
         draw the robot back for ever (exposure alone misses cells at the edge of the disc).
         """
-        frame = grid.frame
-        r, c = (int(a) for a in frame.world_to_cell(*goal_xy_m))
-        rr, cc = r + self._goal_dr, c + self._goal_dc
-        ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
-        rr, cc = rr[ok], cc[ok]
-        if rr.size == 0:
-            return
-        # The frontier mask of a window around the disc is the grid's inside the disc: a
-        # cell's mark reads its 3 x 3 neighbours, and whether its piece has ``p`` cells is
-        # decided by the piece's cells within ``p - 1`` of it, all ``p + 2`` from the edge.
-        p = self.params.min_frontier_piece_cells
-        margin = max(p, 1) + 2
-        r0, r1 = max(int(rr.min()) - margin, 0), min(int(rr.max()) + margin + 1, frame.rows)
-        c0, c1 = max(int(cc.min()) - margin, 0), min(int(cc.max()) + margin + 1, frame.cols)
-        lo = self._log_odds(grid)[r0:r1, c0:c1]
-        free = lo < grid.model.free_threshold
-        unknown = ~(free | (lo > self._occupied_threshold))
-        window = gn.frontier_mask(free, unknown, self._ignored[r0:r1, c0:c1], min_piece_cells=p)
-        hit = window[rr - r0, cc - c0]
-        rr, cc = rr[hit], cc[hit]
-        self._visits[rr, cc] += strikes
-        stale = self._visits[rr, cc] >= self.params.max_goal_visits
-        self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
-        self._ignored[rr, cc] |= stale
+        u, v = self._uv(*goal_xy_m)  # frame.world_to_cell of the goal, without array calls
+        self._n_given_up += tk.visit_kernel(
+            self._log_odds(grid),
+            self._ignored,
+            self._visits,
+            math.floor(v),
+            math.floor(u),
+            self._goal_dr,
+            self._goal_dc,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            self.params.min_frontier_piece_cells,
+            strikes,
+            self.params.max_goal_visits,
+        )
 
     def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
         """Add ``dt_s`` of exposure to the frontier cells in sight near the robot.
