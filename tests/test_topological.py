@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import networkx as nx
 import numpy as np
 import pytest
 
@@ -11,6 +12,7 @@ from toponav.coverage import coverage
 from toponav.errors import InvalidParameterError
 from toponav.explore.base import Explorer
 from toponav.explore.registry import make_explorer
+from toponav.explore.topo_planning import _edge_count
 from toponav.explore.topological import TopologicalExplorer, TopologicalParams
 from toponav.frame import GridFrame
 from toponav.mapping import OccupancyGrid
@@ -303,3 +305,12 @@ def test_a_corner_echo_that_flickers_out_does_not_end_the_turn():
     later = explorer.decide(grid, Observation(0.064, pose, clear))
     assert later.v_mps == 0.0
     assert later.omega_radps == first.omega_radps
+
+
+def test_edge_count_equals_networkx():
+    g = nx.gnm_random_graph(30, 70, seed=3)
+    g.add_edge(4, 4)  # a self-loop counts once
+    assert _edge_count(g) == g.number_of_edges() == 71
+    assert _edge_count(nx.Graph()) == 0
+    m = nx.MultiGraph([(0, 1), (0, 1)])
+    assert _edge_count(m) == m.number_of_edges() == 2

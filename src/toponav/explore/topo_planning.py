@@ -210,7 +210,7 @@ class FrontierPlanning:
         graph = topo.graph
         self._graph = topo
         self._decisions += 1
-        n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
+        n_nodes, n_edges = graph.number_of_nodes(), _edge_count(graph)
         self._rebuilds.append((float(obs.t_s), n_nodes, n_edges))
         self._entities = {
             "grid_cells": int(np.count_nonzero(config)),
@@ -341,3 +341,16 @@ def _reachable_part(config, graph, links, robot_xy, frame):
     r, c = frame.world_to_cell(xs, ys)
     part, found = pk.reachable_kernel(np.ascontiguousarray(config, dtype=np.bool_), r, c)
     return part if found else config
+
+
+def _edge_count(graph) -> int:
+    """``graph.number_of_edges()`` of an undirected simple graph from its adjacency sizes.
+
+    networkx sums the degree view (a Python generator over the nodes); the same count is half
+    the neighbour entries plus the self-loops (listed once, counted twice in a degree).
+    """
+    if graph.is_directed() or graph.is_multigraph():
+        return graph.number_of_edges()
+    adj = graph._adj
+    loops = sum(1 for u, nbrs in adj.items() if u in nbrs)
+    return (sum(map(len, adj.values())) + loops) // 2
