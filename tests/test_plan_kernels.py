@@ -308,3 +308,14 @@ def test_join_candidates_try_the_nearest_nodes_in_order(seed, max_candidates, ma
         point, ids, xy, blocked, frame, max_candidates=max_candidates, max_distance_m=max_distance_m
     )
     assert got == want
+    first = gn.join_candidates(
+        point,
+        ids,
+        xy,
+        blocked,
+        frame,
+        max_candidates=max_candidates,
+        max_distance_m=max_distance_m,
+        max_links=1,
+    )
+    assert first == want[:1]

@@ -255,6 +255,7 @@ def join_candidates(
     max_candidates: int,
     max_distance_m: float = math.inf,
     node_uv: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    max_links: int | None = None,
 ) -> list[tuple[object, float]]:
     """Nodes a point reaches along a straight line through unblocked cells, nearest first.
 
@@ -263,7 +264,8 @@ def join_candidates(
     :func:`toponav.raycast.segment_is_clear`). Linking to several nodes, not just the nearest,
     lets A* leave towards the goal instead of first driving back to a node behind the robot.
     ``node_uv``: ``frame.world_to_image`` of all of ``node_xy_m`` when the caller joins several
-    points to the same nodes (converted once, not per call).
+    points to the same nodes (converted once, not per call). ``max_links``: stop at that
+    many links (the rest of the candidates are not checked).
 
     Returns
     -------
@@ -288,6 +290,7 @@ def join_candidates(
         np.asarray(node_uv[1], dtype=float),
         int(max_candidates),
         float(max_distance_m),
+        -1 if max_links is None else int(max_links),
     )
     return [(node_ids[i], d) for i, d in zip(idx.tolist(), dist.tolist(), strict=True)]
 

@@ -782,14 +782,16 @@ def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries)
 
 
 @njit(cache=True)
-def join_kernel(blocked, node_xy, x, y, u0, v0, node_u, node_v, max_candidates, max_distance):  # noqa: PLR0917  # pragma: no cover
+def join_kernel(  # noqa: PLR0917  # pragma: no cover
+    blocked, node_xy, x, y, u0, v0, node_u, node_v, max_candidates, max_distance, max_links
+):
     """The clear straight links of :func:`toponav.explore.graph_nav.join_candidates`.
 
     Distances ``np.hypot(node - point)`` (the same libm ``hypot``), the ``max_candidates``
     nearest nodes by a stable sort, tried in that order up to ``max_distance``; a node is
     linked when the segment from ``(u0, v0)`` to its image coordinates crosses no
-    ``blocked`` cell (:func:`toponav.raycast.segment_is_clear`). Returns the linked nodes'
-    indices and distances, nearest first.
+    ``blocked`` cell (:func:`toponav.raycast.segment_is_clear`), until ``max_links`` are
+    linked. Returns the linked nodes' indices and distances, nearest first.
     """
     n = node_xy.shape[0]
     d = np.empty(n)
@@ -800,7 +802,7 @@ def join_kernel(blocked, node_xy, x, y, u0, v0, node_u, node_v, max_candidates, 
     dist = np.empty(order.shape[0])
     m = 0
     for i in order:
-        if d[i] > max_distance:
+        if d[i] > max_distance or m == max_links:
             break
         if segment_is_clear(blocked, u0, v0, node_u[i], node_v[i]):
             idx[m] = i

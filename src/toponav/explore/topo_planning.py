@@ -304,11 +304,19 @@ class FrontierPlanning:
         grid_joins = 0
         config_blocked = ~config
         for k, (txy, count) in enumerate(targets):
+            # A target links to its nearest node in sight only.
             tlinks = gn.join_candidates(
-                txy, ids, xy, config_blocked, frame, max_candidates=p.join_candidates, node_uv=uv
+                txy,
+                ids,
+                xy,
+                config_blocked,
+                frame,
+                max_candidates=p.join_candidates,
+                node_uv=uv,
+                max_links=1,
             )
             if tlinks:
-                extra[("target", k)] = (txy, count, tlinks[:1])
+                extra[("target", k)] = (txy, count, tlinks)
             elif grid_joins < 3:
                 # Behind a door the pruned graph does not reach: join through C-space.
                 grid_joins += 1
