@@ -58,11 +58,11 @@ def test_frontier_mask_matches_label_and_bincount(seed, min_piece):
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 10_000), st.floats(0.5, 6.0))
-def test_count_in_discs_matches_brute_force(seed, radius_cells):
+@given(st.integers(0, 10_000), st.floats(0.0, 6.0), st.sampled_from([0.0, 0.05, 0.5, 1.0]))
+def test_count_in_discs_matches_brute_force(seed, radius_cells, density):
     rng = np.random.default_rng(seed)
     frame = GridFrame((30, 40), 0.01)
-    mask = rng.random(frame.shape) < 0.05
+    mask = rng.random(frame.shape) < density
     xy = rng.uniform([-0.02, -0.02], [0.42, 0.32], size=(12, 2))  # some points off the grid
     got = gn.count_in_discs(mask, frame, xy, radius_cells * 0.01)
     r0, c0 = frame.world_to_cell(xy[:, 0], xy[:, 1])
@@ -144,7 +144,9 @@ def test_mark_discs_matches_brute_force(seed, radius_cells):
         for a, b in zip((r + dr).tolist(), (c + dc).tolist(), strict=True):
             if 0 <= a < rows and 0 <= b < cols:
                 want[a, b] = True
-    assert np.array_equal(pk.mark_discs_kernel(rows, cols, r0, c0, dr, dc), want)
+    assert np.array_equal(
+        pk.mark_discs_kernel(rows, cols, r0, c0, gn.disc_rows(radius_cells)), want
+    )
 
 
 def test_config_free_radii_equal_one_radius_at_a_time():
@@ -197,3 +199,123 @@ def test_frontier_of_a_window_decides_cells_away_from_its_edge(seed, min_piece):
     rs, cs = max(r - k, 0), min(r + k + 1, shape[0])
     qs, qe = max(c - k, 0), min(c + k + 1, shape[1])
     assert np.array_equal(window[rs - r0 : cs - r0, qs - c0 : qe - c0], whole[rs:cs, qs:qe])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_nearest_distance_equals_the_numpy_broadcast(seed):
+    # The A* heuristic of plan_path: the same floats as the broadcast hypot and minimum.
+    rng = np.random.default_rng(seed)
+    points = rng.normal(0.0, 3.0, (int(rng.integers(0, 30)), 2))
+    targets = rng.normal(0.0, 3.0, (int(rng.integers(1, 12)), 2))
+    want = np.min(
+        np.hypot(
+            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
+        ),
+        axis=1,
+    )
+    got = pk.nearest_distance_kernel(points, targets)
+    assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.0, 0.05, 0.3, 0.7]))
+def test_piece_labels_equal_the_raster_labels_at_the_cells(seed, density):
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    mask = rng.random(shape) < density
+    cells = np.flatnonzero(mask)
+    labels, sizes = pk.piece_labels_kernel(shape[0], shape[1], cells)
+    want_labels, want_sizes, _ = components.label(mask, eight=True)
+    assert np.array_equal(labels, want_labels.ravel()[cells])
+    assert np.array_equal(sizes, want_sizes)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.3, 0.5, 0.6, 0.8]))
+def test_reachable_part_is_the_seeds_components(seed, density):
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    mask = rng.random(shape) < density
+    n = int(rng.integers(0, 5))
+    seed_r = rng.integers(-2, shape[0] + 2, n).astype(np.int64)  # some seeds off the raster
+    seed_c = rng.integers(-2, shape[1] + 2, n).astype(np.int64)
+    labels, sizes, _ = components.label(mask, eight=True)
+    keep = np.zeros(len(sizes), dtype=bool)
+    for r, c in zip(seed_r.tolist(), seed_c.tolist(), strict=True):
+        if 0 <= r < shape[0] and 0 <= c < shape[1]:
+            keep[labels[r, c]] = True
+    keep[0] = False
+    part, found = pk.reachable_kernel(mask, seed_r, seed_c)
+    assert found == bool(keep.any())
+    assert np.array_equal(part, keep[labels])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 6), st.integers(1, 4))
+def test_fallback_kernel_equals_its_steps_in_numpy(seed, min_cells, tries):
+    # The reference: the whole-raster steps (labels, nearest cells, lexsort, sight checks).
+    from toponav.topology import components  # noqa: PLC0415
+
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    frontier = rng.random(shape) < 0.2
+    covered = rng.random(shape) < 0.3
+    config = rng.random(shape) < 0.1
+    blocked = rng.random(shape) < 0.3
+    limit = float(rng.uniform(0.0, 8.0))
+    rest = frontier & ~covered
+    labels, sizes, _ = components.label(rest, eight=True)
+    flat = np.flatnonzero(rest)
+    rows, cols = np.divmod(flat, shape[1])
+    dist, tr, tc = pk.nearest_cell_kernel(config, rows, cols, limit)
+    lab = labels.ravel()[flat]
+    keep = np.flatnonzero((dist <= limit) & (sizes[lab] >= min_cells))
+    order = keep[np.lexsort((dist[keep], lab[keep]))]
+    want = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, blocked, tries)
+    picked, got_sizes = pk.fallback_kernel(
+        frontier, covered, config, blocked, limit, min_cells, tries
+    )
+    assert np.array_equal(picked, want)
+    assert np.array_equal(got_sizes, sizes)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 8), st.floats(0.05, 3.0))
+def test_join_candidates_try_the_nearest_nodes_in_order(seed, max_candidates, max_distance_m):
+    # The reference: stable order by distance, then the exact traversal of each segment.
+    rng = np.random.default_rng(seed)
+    frame = GridFrame((25, 30), 0.05)
+    blocked = rng.random(frame.shape) < 0.08
+    xy = rng.uniform([0.0, 0.0], [1.5, 1.25], size=(int(rng.integers(1, 15)), 2))
+    xy[1::3] = xy[0]  # ties in distance
+    ids = [f"n{i}" for i in range(len(xy))]
+    point = (float(rng.uniform(0.0, 1.5)), float(rng.uniform(0.0, 1.25)))
+    d = np.hypot(xy[:, 0] - point[0], xy[:, 1] - point[1])
+    u0, v0 = frame.world_to_image(point[0], point[1])
+    want = []
+    for i in np.argsort(d, kind="stable")[:max_candidates].tolist():
+        if d[i] > max_distance_m:
+            break
+        u1, v1 = frame.world_to_image(xy[i, 0], xy[i, 1])
+        if segment_is_clear(blocked, float(u0), float(v0), float(u1), float(v1)):
+            want.append((ids[i], float(d[i])))
+    got = gn.join_candidates(
+        point, ids, xy, blocked, frame, max_candidates=max_candidates, max_distance_m=max_distance_m
+    )
+    assert got == want
+    first = gn.join_candidates(
+        point,
+        ids,
+        xy,
+        blocked,
+        frame,
+        max_candidates=max_candidates,
+        max_distance_m=max_distance_m,
+        max_links=1,
+    )
+    assert first == want[:1]

@@ -103,10 +103,15 @@ def _edge_length(graph: nx.Graph, u: object, v: object, stored: float | None) ->
 
 def node_arrays(graph: nx.Graph) -> tuple[list, NDArray[np.float64]]:
     """Node ids in graph order and their world positions, shape ``(N, 2)``."""
-    data = list(graph.nodes(data=True))
-    ids = [n for n, _ in data]
-    xy = np.array([(a["x"], a["y"]) for _, a in data], dtype=float)
-    return ids, xy.reshape(-1, 2)
+    # From the node dict networkx documents for subclasses (``_node``, what
+    # ``graph.nodes(data=True)`` iterates), through one flat list of floats: a third of
+    # the cost of converting a list of pairs.
+    nodes = graph._node
+    flat = []
+    for a in nodes.values():
+        flat.append(a["x"])
+        flat.append(a["y"])
+    return list(nodes), np.array(flat, dtype=float).reshape(-1, 2)
 
 
 def dilate8(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -144,6 +149,13 @@ def frontier_mask(
     )
 
 
+def _point_image(frame: GridFrame, x_m: float, y_m: float) -> tuple[float, float]:
+    """``frame.world_to_image`` of one point: the same float operations, no array calls."""
+    ox, oy = frame.origin_xy_m
+    res = frame.resolution_m
+    return (float(x_m) - ox) / res, frame.rows - (float(y_m) - oy) / res
+
+
 def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Row and column offsets of the cells whose centres lie within ``radius_cells``."""
     k = math.floor(radius_cells)
@@ -153,37 +165,44 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
 
 
 @functools.lru_cache(maxsize=16)
-def _disc_offsets_read_only(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """:func:`disc_offsets`, computed once per radius (read-only arrays)."""
+def disc_rows(radius_cells: float) -> NDArray[np.int64]:
+    """Half-widths of the rows ``dr = -k .. k`` of :func:`disc_offsets` (read only, cached).
+
+    Row ``dr`` of the disc is the run of columns ``-half .. half``: ``dr**2 + dc**2 <= r**2``
+    holds on an interval of ``dc`` centred on 0.
+    """
     dr, dc = disc_offsets(radius_cells)
-    dr.setflags(write=False)
-    dc.setflags(write=False)
-    return dr, dc
+    k = math.floor(radius_cells)
+    half = np.array([int(dc[dr == d].max()) for d in range(-k, k + 1)], dtype=np.int64)
+    half.setflags(write=False)
+    return half
 
 
 def count_in_discs(
-    mask: NDArray[np.bool_], frame: GridFrame, xy_m: NDArray[np.float64], radius_m: float
+    mask: NDArray[np.bool_],
+    frame: GridFrame,
+    xy_m: NDArray[np.float64],
+    radius_m: float,
+    *,
+    cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> NDArray[np.int64]:
     """Number of ``mask`` cells within ``radius_m`` of each world point, shape ``(N,)``.
 
-    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`): a sparse
-    mask is counted cell by cell; otherwise a summed-area table gives the count of the
-    bounding square in O(1), and only points whose square holds any cell pay for the exact
-    disc.
+    One numba pass (:func:`toponav.explore.plan_kernels.count_in_discs_kernel`) over the
+    mask's cells bucketed by row: each row of a disc counts its run of columns by binary
+    search. ``cells``: ``frame.world_to_cell`` of ``xy_m`` when the caller has it.
     """
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
-    dr, dc = _disc_offsets_read_only(radius_m / frame.resolution_m)
-    r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1])
-    mask = np.ascontiguousarray(mask, dtype=np.bool_)
+    r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1]) if cells is None else cells
+    rows, cols = mask.shape
     return pk.count_in_discs_kernel(
-        mask,
         np.flatnonzero(mask),
+        rows,
+        cols,
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
-        math.floor(radius_m / frame.resolution_m),
-        dr,
-        dc,
+        disc_rows(radius_m / frame.resolution_m),
     )
 
 
@@ -195,6 +214,7 @@ def goal_node_scores(
     radius_m: float,
     min_cells: int,
     nodes: tuple[list, NDArray[np.float64]] | None = None,
+    node_cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> dict:
     """Goal nodes and their frontier counts: nodes with ``>= min_cells`` frontier cells nearby.
 
@@ -212,6 +232,8 @@ def goal_node_scores(
         Fewest frontier cells that make a node worth visiting.
     nodes : tuple, optional
         :func:`node_arrays` of ``graph`` when the caller has them already.
+    node_cells : tuple of ndarray, optional
+        ``frame.world_to_cell`` of the node positions when the caller has it.
 
     Returns
     -------
@@ -219,7 +241,7 @@ def goal_node_scores(
         ``{node: frontier cell count}`` for the goal nodes only.
     """
     ids, xy = node_arrays(graph) if nodes is None else nodes
-    counts = count_in_discs(frontier, frame, xy, radius_m)
+    counts = count_in_discs(frontier, frame, xy, radius_m, cells=node_cells)
     return {n: int(k) for n, k in zip(ids, counts.tolist(), strict=True) if k >= min_cells}
 
 
@@ -233,6 +255,7 @@ def join_candidates(
     max_candidates: int,
     max_distance_m: float = math.inf,
     node_uv: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    max_links: int | None = None,
 ) -> list[tuple[object, float]]:
     """Nodes a point reaches along a straight line through unblocked cells, nearest first.
 
@@ -241,7 +264,8 @@ def join_candidates(
     :func:`toponav.raycast.segment_is_clear`). Linking to several nodes, not just the nearest,
     lets A* leave towards the goal instead of first driving back to a node behind the robot.
     ``node_uv``: ``frame.world_to_image`` of all of ``node_xy_m`` when the caller joins several
-    points to the same nodes (converted once, not per call).
+    points to the same nodes (converted once, not per call). ``max_links``: stop at that
+    many links (the rest of the candidates are not checked).
 
     Returns
     -------
@@ -250,22 +274,25 @@ def join_candidates(
     """
     if len(node_ids) == 0:
         return []
-    d = np.hypot(node_xy_m[:, 0] - xy_m[0], node_xy_m[:, 1] - xy_m[1])
-    order = np.argsort(d, kind="stable")[:max_candidates]
-    u0, v0 = (float(a) for a in frame.world_to_image(xy_m[0], xy_m[1]))
+    u0, v0 = _point_image(frame, xy_m[0], xy_m[1])
     if node_uv is None:
-        u1, v1 = frame.world_to_image(node_xy_m[order, 0], node_xy_m[order, 1])
-    else:
-        u1, v1 = node_uv[0][order], node_uv[1][order]
-    # The kernel itself: ``blocked`` is a boolean raster and the points are finite.
-    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    links = []
-    for k, i in enumerate(order.tolist()):
-        if d[i] > max_distance_m:
-            break
-        if segment_is_clear_kernel(blocked, u0, v0, float(u1[k]), float(v1[k])):
-            links.append((node_ids[i], float(d[i])))
-    return links
+        node_uv = frame.world_to_image(node_xy_m[:, 0], node_xy_m[:, 1])
+    # One numba call: distances, stable order, the exact traversal of each segment
+    # (``blocked`` a boolean raster, the points finite).
+    idx, dist = pk.join_kernel(
+        np.ascontiguousarray(blocked, dtype=np.bool_),
+        np.ascontiguousarray(node_xy_m, dtype=float),
+        float(xy_m[0]),
+        float(xy_m[1]),
+        u0,
+        v0,
+        np.asarray(node_uv[0], dtype=float),
+        np.asarray(node_uv[1], dtype=float),
+        int(max_candidates),
+        float(max_distance_m),
+        -1 if max_links is None else int(max_links),
+    )
+    return [(node_ids[i], d) for i, d in zip(idx.tolist(), dist.tolist(), strict=True)]
 
 
 def join_by_grid_path(
@@ -291,7 +318,8 @@ def join_by_grid_path(
         the point, ordered from the node towards the point.
     """
     rows, cols = frame.shape
-    r0, c0 = (int(a) for a in frame.world_to_cell(*xy_m))
+    u0, v0 = _point_image(frame, xy_m[0], xy_m[1])
+    r0, c0 = math.floor(v0), math.floor(u0)
     if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
         return None
     nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
@@ -307,7 +335,8 @@ def join_by_grid_path(
     found, corners = pk.grid_join_kernel(config, node_at, r0, c0)
     if found < 0:
         return None
-    pts = [tuple(float(v) for v in frame.cell_to_world(r, c)) for r, c in corners.tolist()]
+    xs, ys = frame.cell_to_world(corners[:, 0], corners[:, 1])  # all corners at once
+    pts = list(zip(xs.tolist(), ys.tolist(), strict=True))
     pts[0] = (float(xy_m[0]), float(xy_m[1]))
     node = node_ids[found]
     pts[-1] = (float(node_xy_m[found, 0]), float(node_xy_m[found, 1]))
@@ -322,10 +351,11 @@ def fallback_targets(
     covered: NDArray[np.bool_],
     frame: GridFrame,
     *,
-    free: NDArray[np.bool_],
+    free: NDArray[np.bool_] | None = None,
     sense_radius_m: float,
     min_cells: int,
     tries_per_piece: int = 8,
+    blocked: NDArray[np.bool_] | None = None,
 ) -> list[tuple[tuple[float, float], int]]:
     """Targets for frontier pieces that no goal node covers.
 
@@ -334,40 +364,29 @@ def fallback_targets(
     one of its cells, for the piece cell closest to configuration space that is within
     ``sense_radius_m`` of it *and in sight* of it (the straight line runs through known free
     cells, so a sonar there can see it; a frontier on the far side of a wall is no target).
-    Up to ``tries_per_piece`` cells per piece are tried, nearest first.
+    Up to ``tries_per_piece`` cells per piece are tried, nearest first. The known free cells
+    are given as ``free`` or as their complement ``blocked`` (what the sight lines test).
 
     Returns
     -------
     list of ((x_m, y_m), cells)
         Target world positions and the size of the frontier piece, largest piece first.
     """
-    rest = np.greater(frontier, covered)  # frontier & ~covered in one pass (booleans)
-    if not rest.any() or not config_free.any():
-        return []
-    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
-
-    labels, sizes, _ = components.label(rest, eight=True)
-    limit_cells = sense_radius_m / frame.resolution_m
-    # The nearest C-space cell of each frontier cell left, searched ring by ring up to the
-    # limit (a cell farther than ``limit_cells`` from C-space gets no target).
-    # np.nonzero's row and column arrays, from the flat indices (np.nonzero of a 2-D mask
-    # costs several times more).
-    flat = np.flatnonzero(rest)
-    rows, cols = np.divmod(flat, rest.shape[1])
-    dist, tr, tc = pk.nearest_cell_kernel(
-        np.ascontiguousarray(config_free, dtype=np.bool_), rows, cols, limit_cells
+    # One numba pass: pieces, nearest C-space cells, candidate order and sight checks.
+    picked, sizes = pk.fallback_kernel(
+        np.ascontiguousarray(frontier, dtype=np.bool_),
+        np.ascontiguousarray(covered, dtype=np.bool_),
+        np.ascontiguousarray(config_free, dtype=np.bool_),
+        np.ascontiguousarray(~free if blocked is None else blocked, dtype=np.bool_),
+        sense_radius_m / frame.resolution_m,
+        min_cells,
+        tries_per_piece,
     )
-    lab = labels.ravel()[flat]
-    # The candidates (near enough, in a piece big enough) by piece, then distance; ``order``
-    # indexes the full arrays, which the pick kernel reads through it (no filtered copies).
-    keep = np.flatnonzero((dist <= limit_cells) & (sizes[lab] >= min_cells))
-    order = keep[np.lexsort((dist[keep], lab[keep]))]
-    # The sight checks of the candidates, nearest first per piece, in one numba pass.
-    picked = pk.fallback_pick_kernel(rows, cols, lab, order, tr, tc, ~free, tries_per_piece)
-    targets = []
-    for row, col, k in picked.tolist():
-        x, y = frame.cell_to_world(row, col)
-        targets.append(((float(x), float(y)), int(sizes[k])))
+    xs, ys = frame.cell_to_world(picked[:, 0], picked[:, 1])  # all targets at once
+    targets = [
+        ((x, y), int(sizes[k]))
+        for x, y, k in zip(xs.tolist(), ys.tolist(), picked[:, 2].tolist(), strict=True)
+    ]
     targets.sort(key=lambda t: -t[1])
     return targets
 
@@ -380,6 +399,7 @@ def plan_path(
     *,
     extra_goals: dict | None = None,
     unknown_bonus_m: float = 0.0,
+    nodes: tuple[list, NDArray[np.float64]] | None = None,
 ) -> PlannedPath | None:
     """A* from the robot to the best goal (shortest path; ties to more unexplored space).
 
@@ -401,6 +421,8 @@ def plan_path(
     unknown_bonus_m : float
         Weight of a goal's virtual edge ranges over ``[0, unknown_bonus_m]``, zero for the goal
         with the most unexplored cells: a metric tie-break, not a detour budget.
+    nodes : tuple, optional
+        :func:`node_arrays` of ``graph`` when the caller has them already.
 
     Returns
     -------
@@ -413,85 +435,94 @@ def plan_path(
     # The search graph: ``graph``'s edges plus the robot, the fallback targets and the super
     # goal, inserted in the order of ``graph.edges()`` and then of the links, so each node lists
     # its neighbours as a ``graph.copy()`` with those edges added would (the order in which A*
-    # pushes its ties); only ``length_m`` is carried over. Written straight into the
-    # dict-of-dicts that networkx documents for subclasses (``_node``, ``_adj``, one shared
-    # data dict per edge): the same structure ``add_weighted_edges_from`` builds, without
-    # its per-edge calls.
+    # pushes its ties). Written straight into the dict-of-dicts that networkx documents for
+    # subclasses (``_node``, ``_adj``, one shared data dict per edge): the same structure
+    # ``add_weighted_edges_from`` builds, without its per-edge calls. A graph edge shares
+    # ``graph``'s own data dict (A* reads only its ``length_m``; neither A* nor this function
+    # writes it); one without a ``length_m`` gets ``{"length_m": None}``, a hidden edge.
     graph_adj = graph._adj
     node_attr = graph._node
     adj: dict = {n: {} for n in graph_adj}
-    seen: set = set()
     for u, nbrs in graph_adj.items():
         adj_u = adj[u]
         for v, stored in nbrs.items():
-            if v not in seen:  # graph.edges() order: each pair once, from its earlier node
-                data = {"length_m": stored.get("length_m")}
+            # graph.edges() order: each pair once, from its earlier node (a later node finds
+            # its earlier neighbours in its own list already).
+            if v not in adj_u:
+                data = stored if "length_m" in stored else {"length_m": None}
                 adj_u[v] = data
                 adj[v][u] = data
-        seen.add(u)
-    xy_of = {n: (a["x"], a["y"]) for n, a in node_attr.items()}
-
-    def link(u: object, v: object, length: float) -> None:
-        data = {"length_m": length}
-        adj.setdefault(u, {})[v] = data
-        adj.setdefault(v, {})[u] = data
-
-    xy_of[ROBOT] = (start_xy_m[0], start_xy_m[1])
-    adj.setdefault(ROBOT, {})
+    ids, node_xy = node_arrays(graph) if nodes is None else nodes
+    # The positions of the robot and the fallback targets (graph nodes: ``node_attr``).
+    xy_of: dict = {ROBOT: (start_xy_m[0], start_xy_m[1])}
+    # Every endpoint of a link below is in ``adj`` already (the super goal is added just
+    # before its links, where the first of them would add it): plain inserts, same order.
+    robot_adj: dict = {}
+    adj[ROBOT] = robot_adj
     for node, dist in start_links:
-        link(ROBOT, node, dist)
+        data = {"length_m": dist}
+        robot_adj[node] = data
+        adj[node][ROBOT] = data
     via_points: dict = {}
     for target, (xy, _count, links) in extra_goals.items():
         xy_of[target] = (xy[0], xy[1])
-        adj.setdefault(target, {})
+        target_adj: dict = {}
+        adj[target] = target_adj
         for lk in links:
             node, dist = lk[0], lk[1]
-            link(target, node, dist)
+            data = {"length_m": dist}
+            target_adj[node] = data
+            adj[node][target] = data
             if len(lk) > 2 and lk[2]:
                 via_points[(node, target)] = tuple(lk[2])
     scores = {**goals, **{t: c for t, (_xy, c, _l) in extra_goals.items()}}
     top = max(scores.values())
+    super_adj: dict = {}
+    adj[SUPER_GOAL] = super_adj
     goal_xy = []
     for goal, count in scores.items():
-        link(goal, SUPER_GOAL, unknown_bonus_m * (1.0 - count / top))
-        goal_xy.append(xy_of[goal])
+        data = {"length_m": unknown_bonus_m * (1.0 - count / top)}
+        adj[goal][SUPER_GOAL] = data
+        super_adj[goal] = data
+        a = node_attr.get(goal)
+        goal_xy.append(xy_of[goal] if a is None else (a["x"], a["y"]))
     search = nx.Graph()
     search._node = {n: {} for n in adj}
     search._adj = adj
-    goal_arr = np.array(goal_xy, dtype=float)
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
-    # true remaining cost is at least |node - g| >= this minimum (admissible). All at once.
-    names = [n for n in adj if n != SUPER_GOAL]
-    pts = np.array([xy_of[n] for n in names], dtype=float).reshape(-1, 2)
-    near = np.min(
-        np.hypot(goal_arr[None, :, 0] - pts[:, 0, None], goal_arr[None, :, 1] - pts[:, 1, None]),
-        axis=1,
-    )
-    heuristic = dict(zip(names, near.tolist(), strict=True))
+    # true remaining cost is at least |node - g| >= this minimum (admissible). All at once,
+    # for the graph's nodes, then the robot and the targets (``adj``'s order).
+    pts = np.empty((len(ids) + 1 + len(extra_goals), 2))
+    pts[: len(ids)] = node_xy
+    pts[len(ids) :] = [xy_of[ROBOT], *(xy_of[t] for t in extra_goals)]
+    near = pk.nearest_distance_kernel(pts, np.array(goal_xy, dtype=float))
+    heuristic = dict(zip([*ids, ROBOT, *extra_goals], near.tolist(), strict=True))
     heuristic[SUPER_GOAL] = 0.0
     try:
-        nodes = nx.astar_path(
+        route = nx.astar_path(
             search, ROBOT, SUPER_GOAL, heuristic=lambda u, _goal: heuristic[u], weight="length_m"
         )
     except nx.NetworkXNoPath:
         return None
-    nodes = nodes[1:-1]  # drop the robot and the super goal
+    route = route[1:-1]  # drop the robot and the super goal
     length = 0.0
     prev = ROBOT
-    for node in nodes:
+    for node in route:
         length += adj[prev][node]["length_m"]
         prev = node
     waypoints_list: list[tuple[float, float]] = []
     prev = ROBOT
-    for n in nodes:
+    for n in route:
         waypoints_list.extend(via_points.get((prev, n), ()))
-        waypoints_list.append((float(xy_of[n][0]), float(xy_of[n][1])))
+        a = node_attr.get(n)
+        x, y = xy_of[n] if a is None else (a["x"], a["y"])
+        waypoints_list.append((float(x), float(y)))
         prev = n
     waypoints = tuple(waypoints_list)
     return PlannedPath(
         waypoints_xy_m=waypoints,
-        nodes=tuple(nodes),
-        goal=nodes[-1],
+        nodes=tuple(route),
+        goal=route[-1],
         goal_xy_m=waypoints[-1],
         length_m=float(length),
     )

@@ -8,9 +8,13 @@ overheads dominate:
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
-- :func:`nearest_cell_kernel` and :func:`fallback_pick_kernel`: fallback goals (nearest
-  C-space cell of each frontier cell, sight checks),
-- :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut.
+- :func:`fallback_kernel`: fallback goals (frontier pieces by :func:`piece_labels_kernel`,
+  nearest C-space cell of each frontier cell by :func:`nearest_cell_kernel`, sight checks
+  by :func:`fallback_pick_kernel`),
+- :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
+- :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
+- :func:`reachable_kernel`: the part of C-space the robot's joins reach,
+- :func:`join_kernel`: the straight joins of a point to its nearest nodes.
 """
 
 from __future__ import annotations
@@ -28,11 +32,16 @@ __all__ = [
     "config_free_fast",
     "config_free_radii",
     "count_in_discs_kernel",
+    "fallback_kernel",
     "fallback_pick_kernel",
     "frontier_mask_kernel",
     "grid_join_kernel",
+    "join_kernel",
     "mark_discs_kernel",
     "nearest_cell_kernel",
+    "nearest_distance_kernel",
+    "piece_labels_kernel",
+    "reachable_kernel",
 ]
 
 
@@ -40,8 +49,8 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
     """``toponav.world.reachability.configuration_free(blocked, radius_cells)``, bit for bit.
 
     The same footprint (``body_footprint``: a disc, so each of its rows is one centred run of
-    cells), dilated by one numba pass over row-wise distances to the nearest blocked cell
-    instead of scipy's generic binary dilation: about 10x faster on the paper's small grids,
+    cells), dilated by numba passes over the row-wise clear runs of each half-width
+    instead of scipy's generic binary dilation: about 30x faster on the paper's small grids,
     where the explorer computes it up to three times per decision.
     """
     return config_free_radii(blocked, (radius_cells,))[0]
@@ -50,14 +59,12 @@ def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
 def config_free_radii(blocked: np.ndarray, radii_cells: tuple[float, ...]) -> list[np.ndarray]:
     """:func:`config_free_fast` of one ``blocked`` raster for several radii.
 
-    The row-wise distances to the nearest blocked cell are computed once for all radii.
+    The row-wise clear runs (:func:`_row_clear_kernel`) are computed once for all radii.
     """
-    hdist = _row_distance_kernel(np.ascontiguousarray(blocked, dtype=np.bool_))
-    out = []
-    for radius in radii_cells:
-        half, k = _footprint_rows(float(radius))
-        out.append(_footprint_fit_kernel(hdist, half, k))
-    return out
+    rows = [_footprint_rows(float(radius)) for radius in radii_cells]
+    widest = max((int(half.max()) for half, _k in rows), default=0)
+    clear = _row_clear_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), widest)
+    return [_footprint_fit_kernel(clear, half, k) for half, k in rows]
 
 
 @functools.lru_cache(maxsize=16)
@@ -69,55 +76,71 @@ def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
     widths = footprint.sum(axis=1).astype(np.int64)
     rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
     k = int(rows[-1]) - footprint.shape[0] // 2
-    # int16 like the row distances it is compared with (the fit kernel runs ~2x faster on
-    # 16-bit rows than on 64-bit ones); a half-width is at most the radius.
-    half = ((widths[rows] - 1) // 2).astype(np.int16)
+    half = (widths[rows] - 1) // 2
     half.setflags(write=False)
     return half, k
 
 
 @njit(cache=True)
-def _row_distance_kernel(blocked):  # pragma: no cover
-    """Distance along the row to the nearest blocked cell or the raster's edge (int16).
+def _row_clear_kernel(blocked, widest):  # pragma: no cover
+    """``clear[h, r, c]``: columns ``c - h .. c + h`` of row ``r`` lie inside and unblocked.
 
-    Saturated at 32767: only its comparison with footprint half-widths (a few cells) is
-    read, which the saturation keeps, and 16-bit rows make the fit kernel twice as fast.
+    For ``h = 0 .. widest``, each layer the one below narrowed by one column each way, over
+    the raster as one flat run of cells (the columns within ``h`` of a row's ends are then
+    cleared): long branch-free byte loops that vectorise, where a running distance to the
+    nearest blocked cell carries a dependency from cell to cell (4x slower). Outside the
+    raster counts as blocked (the body cannot leave the map).
     """
     rows, cols = blocked.shape
-    hdist = np.empty((rows, cols), np.int16)
-    for r in range(rows):
-        last = -1  # the column left of the raster is blocked
-        for c in range(cols):
-            if blocked[r, c]:
-                last = c
-            hdist[r, c] = min(c - last, 32767)
-        last = cols
-        for c in range(cols - 1, -1, -1):
-            if blocked[r, c]:
-                last = c
-            hdist[r, c] = min(hdist[r, c], last - c)
-    return hdist
+    n = rows * cols
+    flat = blocked.ravel()
+    clear = np.zeros((widest + 1, n), np.bool_)
+    free = clear[0]
+    for i in range(n):
+        free[i] = not flat[i]
+    for h in range(1, widest + 1):
+        m = n - 2 * h
+        if cols <= 2 * h or m <= 0:
+            continue  # no column is h from both ends: the layer stays False
+        # Slices with the offsets folded in: plain i-indexed loops that vectorise.
+        inner = clear[h - 1, h:]
+        left = free[:m]
+        right = free[2 * h :]
+        out = clear[h, h:]
+        for i in range(m):
+            out[i] = inner[i] & left[i] & right[i]
+        layer = clear[h]
+        for r in range(rows):  # within h of a row's ends, the run would leave the raster
+            for c in range(h):
+                layer[r * cols + c] = False
+                layer[r * cols + cols - 1 - c] = False
+    return clear.reshape((widest + 1, rows, cols))
 
 
 @njit(cache=True)
-def _footprint_fit_kernel(hdist, half, k):  # pragma: no cover
+def _footprint_fit_kernel(clear, half, k):  # pragma: no cover
     """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
 
-    ``hdist``: :func:`_row_distance_kernel` of the blocked raster. Outside the raster counts
-    as blocked (the body cannot leave the map).
+    ``clear``: :func:`_row_clear_kernel` of the blocked raster, with at least
+    ``max(half) + 1`` layers. Outside the raster counts as blocked. One flat loop per
+    footprint row over all raster rows at once (branch-free, vectorised).
     """
-    rows, cols = hdist.shape
+    rows, cols = clear.shape[1], clear.shape[2]
     # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
-    out = np.zeros((rows, cols), np.bool_)
-    for r in range(k, rows - k):
-        # Row by row of the footprint, whole raster rows at a time (branch-free, vectorised).
-        for c in range(cols):
-            out[r, c] = hdist[r - k, c] > half[0]
-        for dr in range(1 - k, k + 1):
-            h = half[dr + k]
-            for c in range(cols):
-                out[r, c] &= hdist[r + dr, c] > h
-    return out
+    out = np.zeros(rows * cols, np.bool_)
+    m = (rows - 2 * k) * cols  # the cells of rows k .. rows - k - 1
+    if m > 0:
+        dst = out[k * cols : k * cols + m]
+        # Footprint row j (dr = j - k) of raster row r is raster row r - k + j: a slice of
+        # layer half[j] that starts j rows in.
+        src = clear[half[0]].ravel()[:m]
+        for i in range(m):
+            dst[i] = src[i]
+        for j in range(1, 2 * k + 1):
+            src = clear[half[j]].ravel()[j * cols : j * cols + m]
+            for i in range(m):
+                dst[i] &= src[i]
+    return out.reshape((rows, cols))
 
 
 @njit(cache=True)
@@ -131,24 +154,36 @@ def plan_masks_kernel(lo, free_thr, occ_thr, echo, optimistic, cautious):  # noq
     expressions of :meth:`toponav.explore.topo_planning.FrontierPlanning._plan_on`.
     """
     rows, cols = lo.shape
-    free = np.empty((rows, cols), np.bool_)
-    occupied = np.empty((rows, cols), np.bool_)
-    unknown = np.empty((rows, cols), np.bool_)
-    blocked = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        for c in range(cols):
-            f = lo[r, c] < free_thr
-            o = lo[r, c] > occ_thr
-            u = not (f or o)
-            if cautious:
-                e = echo[r, c]
-                f = f and not e
-                o = o or e
-            free[r, c] = f
-            occupied[r, c] = o
-            unknown[r, c] = u
-            blocked[r, c] = not (f or (optimistic[r, c] and u))
-    return free, occupied, unknown, blocked
+    n = rows * cols
+    # Flat loops, one raster each, with the ``cautious`` test outside them: branch-free,
+    # they vectorise (one loop writing all four did not).
+    g = lo.ravel()
+    e = echo.ravel()
+    opt = optimistic.ravel()
+    free = np.empty(n, np.bool_)
+    occupied = np.empty(n, np.bool_)
+    unknown = np.empty(n, np.bool_)
+    blocked = np.empty(n, np.bool_)
+    for i in range(n):
+        free[i] = g[i] < free_thr
+    for i in range(n):
+        occupied[i] = g[i] > occ_thr
+    for i in range(n):
+        unknown[i] = ~(free[i] | occupied[i])
+    if cautious:
+        for i in range(n):
+            free[i] = free[i] & ~e[i]
+        for i in range(n):
+            occupied[i] = occupied[i] | e[i]
+    for i in range(n):
+        blocked[i] = ~(free[i] | (opt[i] & unknown[i]))
+    shape = (rows, cols)
+    return (
+        free.reshape(shape),
+        occupied.reshape(shape),
+        unknown.reshape(shape),
+        blocked.reshape(shape),
+    )
 
 
 @njit(cache=True)
@@ -212,77 +247,76 @@ def summed_area_table(mask):  # pragma: no cover
 
 
 @njit(cache=True)
-def count_in_discs_kernel(mask, cells, r0, c0, k, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """``mask`` cells at offsets ``(dr, dc)`` (distinct, radius ``< k + 1``) of each point.
+def count_in_discs_kernel(cells, rows, cols, r0, c0, half):  # noqa: PLR0917  # pragma: no cover
+    """Cells of a ``(rows, cols)`` mask in the disc around each point ``(r0[i], c0[i])``.
 
-    ``cells``: the flat indices of ``mask``'s cells (``np.flatnonzero``). A sparse ``mask``
-    (few cells times few points, as the frontier around the graph's nodes) is counted cell by
-    cell against a stencil of the offsets; otherwise a summed-area table gives the count of
-    the ``(2k + 1)^2`` bounding square first, and only points whose square holds a cell pay
-    for the disc. Both give the same counts.
+    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
+    ``half``: the disc's rows, ``dr = -k .. k`` (``k = len(half) // 2``), each the centred
+    run of columns ``-half[dr + k] .. half[dr + k]`` (a disc's rows are such runs). The
+    cells are bucketed by row once; each disc row then counts its run of columns by two
+    binary searches in its raster row's sorted columns, so the cost follows the cells and
+    the disc's height, not the disc's area or the raster.
     """
-    rows, cols = mask.shape
+    n_cells = cells.shape[0]
+    start = np.zeros(rows + 1, np.int64)  # the cells of row r: start[r] .. start[r + 1]
+    col = np.empty(n_cells, np.int64)
+    for m in range(n_cells):
+        r = cells[m] // cols
+        col[m] = cells[m] - r * cols
+        start[r + 1] += 1
+    for r in range(rows):
+        start[r + 1] += start[r]
+    k = half.shape[0] // 2
     n_points = r0.shape[0]
     counts = np.zeros(n_points, np.int64)
-    n_cells = cells.shape[0]
-    if n_cells * n_points <= rows * cols:
-        cell_r = cells // cols
-        cell_c = cells - cell_r * cols
-        half = 0  # the stencil's half side, from the offsets themselves
-        for j in range(dr.shape[0]):
-            half = max(half, abs(dr[j]), abs(dc[j]))
-        stencil = np.zeros((2 * half + 1, 2 * half + 1), np.bool_)
-        for j in range(dr.shape[0]):
-            stencil[dr[j] + half, dc[j] + half] = True
-        for i in range(n_points):
-            r = r0[i]
-            c = c0[i]
-            n = 0
-            for m in range(n_cells):
-                a = cell_r[m] - r
-                b = cell_c[m] - c
-                if -half <= a <= half and -half <= b <= half and stencil[a + half, b + half]:
-                    n += 1
-            counts[i] = n
-        return counts
-    table = summed_area_table(mask)
     for i in range(n_points):
-        r = r0[i]
-        c = c0[i]
-        top = max(r - k, 0)
-        bottom = min(r + k + 1, rows)
-        left = max(c - k, 0)
-        right = min(c + k + 1, cols)
-        if top >= bottom or left >= right:
-            continue
-        square = table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
-        if square == 0:
-            continue
         n = 0
-        for j in range(dr.shape[0]):
-            rr = r + dr[j]
-            cc = c + dc[j]
-            if 0 <= rr < rows and 0 <= cc < cols and mask[rr, cc]:
-                n += 1
+        for j in range(2 * k + 1):
+            rr = r0[i] + j - k
+            if rr < 0 or rr >= rows or start[rr] == start[rr + 1]:
+                continue
+            # The first cell of the row at column >= lo, then the first past hi.
+            lo = c0[i] - half[j]
+            hi = c0[i] + half[j]
+            a = start[rr]
+            b = start[rr + 1]
+            while a < b:
+                mid = (a + b) // 2
+                if col[mid] < lo:
+                    a = mid + 1
+                else:
+                    b = mid
+            first = a
+            b = start[rr + 1]
+            while a < b:
+                mid = (a + b) // 2
+                if col[mid] <= hi:
+                    a = mid + 1
+                else:
+                    b = mid
+            n += a - first
         counts[i] = n
     return counts
 
 
 @njit(cache=True)
-def mark_discs_kernel(rows, cols, r0, c0, dr, dc):  # noqa: PLR0917  # pragma: no cover
-    """Raster ``(rows, cols)`` with the cells at offsets ``(dr, dc)`` of every point set.
+def mark_discs_kernel(rows, cols, r0, c0, half):  # pragma: no cover
+    """Raster ``(rows, cols)`` with the cells of the disc around every point set.
 
-    The discs of the goal nodes in one pass (offsets outside the raster are skipped).
+    ``half``: the disc's rows as in :func:`count_in_discs_kernel` (``dr = -k .. k``, each
+    the run of columns ``-half[dr + k] .. half[dr + k]``). The discs of the goal nodes in
+    one pass, one clipped run per disc row (cells outside the raster are skipped).
     """
     out = np.zeros((rows, cols), np.bool_)
+    k = half.shape[0] // 2
     for i in range(r0.shape[0]):
-        r = r0[i]
-        c = c0[i]
-        for j in range(dr.shape[0]):
-            rr = r + dr[j]
-            cc = c + dc[j]
-            if 0 <= rr < rows and 0 <= cc < cols:
-                out[rr, cc] = True
+        for j in range(2 * k + 1):
+            r = r0[i] + j - k
+            if r < 0 or r >= rows:
+                continue
+            line = out[r]
+            for c in range(max(c0[i] - half[j], 0), min(c0[i] + half[j] + 1, cols)):
+                line[c] = True
     return out
 
 
@@ -294,57 +328,93 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
     ``min_piece`` cells (each piece flooded once from its first cell in raster order).
     """
     rows, cols = free.shape
-    # Free cells grown by one column each way, then the rows above and below: the 3 x 3
-    # test of every cell in branch-free passes.
-    wide = np.zeros((rows, cols), np.bool_)
+    n = rows * cols
+    if n == 0:
+        return np.zeros((rows, cols), np.bool_)
+    # Free cells grown by one column each way over the flat raster (branch-free loops on
+    # slices, which vectorise), then the two cells at each row's ends redone: their flat
+    # neighbours there belong to the rows before and after.
+    f = free.ravel()
+    wide = np.empty(n, np.bool_)
+    wide[0] = f[0]
+    wide[n - 1] = f[n - 1]
+    if n > 2:
+        mid = wide[1 : n - 1]
+        left = f[: n - 2]
+        centre = f[1 : n - 1]
+        right = f[2:]
+        for i in range(n - 2):
+            mid[i] = left[i] | centre[i] | right[i]
     for r in range(rows):
-        for c in range(cols):
-            wide[r, c] = free[r, c]
-        for c in range(1, cols):
-            wide[r, c] |= free[r, c - 1]
-        for c in range(cols - 1):
-            wide[r, c] |= free[r, c + 1]
-    mask = np.zeros((rows, cols), np.bool_)
-    n = 0
+        a = r * cols
+        b = a + cols - 1
+        wide[a] = f[a] | (cols > 1 and f[a + 1])
+        wide[b] = f[b] | (cols > 1 and f[b - 1])
+    # Then the rows above and below (an edge row reads itself instead).
+    u = unknown.ravel()
+    g = ignored.ravel()
+    mask = np.empty(n, np.bool_)
     for r in range(rows):
-        up = max(r - 1, 0)
-        down = min(r + 1, rows - 1)
-        for c in range(cols):
-            near = wide[up, c] | wide[r, c] | wide[down, c]
-            on = unknown[r, c] & ~ignored[r, c] & near
-            mask[r, c] = on
-            n += on
-    if min_piece <= 1 or n == 0:
-        return mask
-    seen = np.zeros((rows, cols), np.bool_)
-    stack = np.empty(n, np.int64)
-    piece = np.empty(n, np.int64)
-    for r in range(rows):
-        for c in range(cols):
-            if not mask[r, c] or seen[r, c]:
-                continue
-            seen[r, c] = True
-            stack[0] = r * cols + c
-            top = 1
-            size = 0
-            while top > 0:
-                top -= 1
-                i = stack[top]
-                piece[size] = i
-                size += 1
-                pr = i // cols
-                pc = i - pr * cols
-                for a in range(max(pr - 1, 0), min(pr + 2, rows)):
-                    for b in range(max(pc - 1, 0), min(pc + 2, cols)):
-                        if mask[a, b] and not seen[a, b]:
-                            seen[a, b] = True
-                            stack[top] = a * cols + b
-                            top += 1
-            if size < min_piece:
-                for j in range(size):
-                    i = piece[j]
-                    mask[i // cols, i - (i // cols) * cols] = False
-    return mask
+        a = r * cols
+        up = max(r - 1, 0) * cols
+        down = min(r + 1, rows - 1) * cols
+        wu = wide[up : up + cols]
+        wc = wide[a : a + cols]
+        wd = wide[down : down + cols]
+        ur = u[a : a + cols]
+        gr = g[a : a + cols]
+        mr = mask[a : a + cols]
+        for c in range(cols):  # no running count here: it would stop the vectorising
+            mr[c] = ur[c] & ~gr[c] & (wu[c] | wc[c] | wd[c])
+    if min_piece <= 1:
+        return mask.reshape((rows, cols))
+    # The frontier cells in raster order, 8 cells (one 64-bit word) at a time: most words
+    # are empty.
+    cells = np.empty(n, np.int64)
+    count = 0
+    whole = n - n % 8
+    words = mask[:whole].view(np.uint64)
+    for w in range(words.shape[0]):
+        if words[w] != 0:
+            for i in range(8 * w, 8 * w + 8):
+                if mask[i]:
+                    cells[count] = i
+                    count += 1
+    for i in range(whole, n):
+        if mask[i]:
+            cells[count] = i
+            count += 1
+    seen = np.zeros(n, np.bool_)
+    stack_r = np.empty(count, np.int64)
+    stack_c = np.empty(count, np.int64)
+    piece = np.empty(count, np.int64)
+    for s in range(count):
+        start = cells[s]
+        if seen[start]:
+            continue
+        seen[start] = True
+        stack_r[0] = start // cols
+        stack_c[0] = start - stack_r[0] * cols
+        top = 1
+        size = 0
+        while top > 0:
+            top -= 1
+            pr = stack_r[top]
+            pc = stack_c[top]
+            piece[size] = pr * cols + pc
+            size += 1
+            for a in range(max(pr - 1, 0), min(pr + 2, rows)):
+                for b in range(max(pc - 1, 0), min(pc + 2, cols)):
+                    k = a * cols + b
+                    if mask[k] and not seen[k]:
+                        seen[k] = True
+                        stack_r[top] = a
+                        stack_c[top] = b
+                        top += 1
+        if size < min_piece:
+            for j in range(size):
+                mask[piece[j]] = False
+    return mask.reshape((rows, cols))
 
 
 @njit(cache=True)
@@ -432,6 +502,20 @@ def _square_count(table, r, c, k):  # pragma: no cover
     return table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]
 
 
+@njit(cache=True, inline="always")
+def _rect_count(table, r0, r1, c0, c1):  # pragma: no cover
+    """Cells of the summed-area ``table`` in rows ``[r0, r1)`` x columns ``[c0, c1)``, clipped."""
+    rows = table.shape[0] - 1
+    cols = table.shape[1] - 1
+    r0 = max(r0, 0)
+    r1 = min(r1, rows)
+    c0 = max(c0, 0)
+    c1 = min(c1, cols)
+    if r0 >= r1 or c0 >= c1:
+        return 0
+    return table[r1, c1] - table[r0, c1] - table[r1, c0] + table[r0, c0]
+
+
 @njit(cache=True)
 def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
     """Nearest ``mask`` cell (Euclidean, centre to centre) of each query cell, within ``limit``.
@@ -471,22 +555,257 @@ def nearest_cell_kernel(mask, rows_q, cols_q, limit):  # pragma: no cover
         best2 = np.inf
         k = lo
         while k <= limit and k * k <= best2:
-            for dr in range(-k, k + 1):
-                r = r0 + dr
-                if r < 0 or r >= rows:
-                    continue
-                step = 1 if dr in (-k, k) else max(2 * k, 1)
-                for dc in range(-k, k + 1, step):
-                    c = c0 + dc
-                    if 0 <= c < cols and mask[r, c]:
-                        d2 = dr * dr + dc * dc
-                        if d2 < best2 or (
-                            d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
-                        ):
-                            best2 = d2
-                            out_r[q] = r
-                            out_c[q] = c
+            # The ring's four sides (rows r0 -+ k, then columns c0 -+ k between them), each
+            # scanned only when the table finds a cell on it: the winner is the least
+            # (distance, column, row) of the cells scanned, whatever their order.
+            for side in range(4):
+                if side < 2:
+                    r = r0 - k if side == 0 else r0 + k
+                    if (side == 1 and k == 0) or r < 0 or r >= rows:
+                        continue
+                    if _rect_count(table, r, r + 1, c0 - k, c0 + k + 1) == 0:
+                        continue
+                    c_lo, c_hi, r_lo, r_hi = max(c0 - k, 0), min(c0 + k + 1, cols), r, r + 1
+                else:
+                    c = c0 - k if side == 2 else c0 + k
+                    if k == 0 or c < 0 or c >= cols:
+                        continue
+                    if _rect_count(table, r0 - k + 1, r0 + k, c, c + 1) == 0:
+                        continue
+                    c_lo, c_hi, r_lo, r_hi = c, c + 1, max(r0 - k + 1, 0), min(r0 + k, rows)
+                for r in range(r_lo, r_hi):
+                    for c in range(c_lo, c_hi):
+                        if mask[r, c]:
+                            d2 = (r - r0) * (r - r0) + (c - c0) * (c - c0)
+                            if d2 < best2 or (
+                                d2 == best2 and (c < out_c[q] or (c == out_c[q] and r < out_r[q]))
+                            ):
+                                best2 = d2
+                                out_r[q] = r
+                                out_c[q] = c
             k += 1
         if best2 < np.inf:
             out_d[q] = math.sqrt(best2)
     return out_d, out_r, out_c
+
+
+@njit(cache=True)
+def nearest_distance_kernel(points, targets):  # pragma: no cover
+    """Euclidean distance from each of ``points`` ``(N, 2)`` to the nearest of ``targets``.
+
+    ``np.hypot`` of the coordinate differences (target minus point), the minimum over the
+    targets: the floats of the numpy broadcast it replaced (the same libm ``hypot``; a
+    minimum does not depend on the order). ``targets`` must not be empty.
+    """
+    n = points.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        best = np.hypot(targets[0, 0] - px, targets[0, 1] - py)
+        for j in range(1, targets.shape[0]):
+            d = np.hypot(targets[j, 0] - px, targets[j, 1] - py)
+            best = min(best, d)
+        out[i] = best
+    return out
+
+
+@njit(cache=True)
+def piece_labels_kernel(rows, cols, cells):  # pragma: no cover
+    """8-connected components of a sparse ``(rows, cols)`` mask, from its cells only.
+
+    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
+    Returns ``(labels, sizes)``: the label of each of ``cells`` (int32, numbered from 1 in
+    the raster order of each component's first cell: those of
+    :func:`toponav.topology.components.label_kernel` at these cells) and the cell count of
+    each label (``sizes[0] = 0``). Each component is flooded once from its first cell, so
+    the cost follows the cells, not the raster (a few hundred frontier cells of ~24 000).
+    """
+    m = cells.shape[0]
+    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask.
+    at = np.zeros(rows * cols, np.int64)
+    for j in range(m):
+        at[cells[j]] = j + 1
+    labels = np.zeros(m, np.int32)
+    sizes = np.zeros(m + 1, np.int64)
+    stack = np.empty(m, np.int64)
+    n = 0
+    for j in range(m):
+        if labels[j] != 0:
+            continue
+        n += 1
+        labels[j] = n
+        stack[0] = j
+        top = 1
+        size = 0
+        while top > 0:
+            top -= 1
+            i = cells[stack[top]]
+            size += 1
+            r = i // cols
+            c = i - r * cols
+            for a in range(max(r - 1, 0), min(r + 2, rows)):
+                for b in range(max(c - 1, 0), min(c + 2, cols)):
+                    q = at[a * cols + b] - 1
+                    if q >= 0 and labels[q] == 0:
+                        labels[q] = n
+                        stack[top] = q
+                        top += 1
+        sizes[n] = size
+    return labels, sizes[: n + 1].copy()
+
+
+@njit(cache=True)
+def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
+    """The 8-connected components of ``mask`` that hold any of the seed cells.
+
+    Seeds outside the raster or off ``mask`` are skipped. Returns ``(part, found)``:
+    ``found`` is whether any seed lay on ``mask``. A scanline flood fill (each run of cells
+    is filled whole, then the rows above and below are scanned one column past its ends
+    for new runs): the cells of ``labels == k`` for the seeds' labels ``k`` of
+    :func:`toponav.topology.components.label_kernel`, without labelling the whole raster.
+    """
+    rows, cols = mask.shape
+    # 0 off the mask, 1 on it and not reached yet, 2 reached: one read per test.
+    state = mask.view(np.uint8).copy()
+    found = False
+    # A cell is pushed at most once per filled run of the rows above and below whose window
+    # holds it: at most twice from each (the windows of a row's runs overlap by one column).
+    stack_r = np.empty(4 * rows * cols + 1, np.int64)
+    stack_c = np.empty(4 * rows * cols + 1, np.int64)
+    for s in range(seed_r.shape[0]):
+        r = seed_r[s]
+        c = seed_c[s]
+        if r < 0 or r >= rows or c < 0 or c >= cols or state[r, c] == 0:
+            continue
+        found = True
+        stack_r[0] = r
+        stack_c[0] = c
+        top = 1
+        while top > 0:
+            top -= 1
+            r = stack_r[top]
+            c = stack_c[top]
+            line = state[r]
+            if line[c] != 1:
+                continue
+            lo = c
+            while lo > 0 and line[lo - 1] == 1:
+                lo -= 1
+            hi = c
+            while hi < cols - 1 and line[hi + 1] == 1:
+                hi += 1
+            for j in range(lo, hi + 1):
+                line[j] = 2
+            # New runs in the rows above and below, diagonal neighbours included.
+            for a in (r - 1, r + 1):
+                if a < 0 or a >= rows:
+                    continue
+                near = state[a]
+                j = max(lo - 1, 0)
+                end = min(hi + 1, cols - 1)
+                while j <= end:
+                    if near[j] == 1:
+                        stack_r[top] = a
+                        stack_c[top] = j
+                        top += 1
+                        while j <= end and near[j] == 1:
+                            j += 1
+                    else:
+                        j += 1
+    part = np.empty((rows, cols), np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            part[r, c] = state[r, c] == 2
+    return part, found
+
+
+@njit(cache=True)
+def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries):  # noqa: PLR0917  # pragma: no cover
+    """The fallback targets of :func:`toponav.explore.graph_nav.fallback_targets`, one call.
+
+    The frontier cells outside ``covered`` (scanned 8 cells, one 64-bit word, at a time),
+    their 8-connected pieces (:func:`piece_labels_kernel`), the nearest ``config`` cell of
+    each within ``limit`` (:func:`nearest_cell_kernel`); the candidates near enough and in
+    pieces of at least ``min_cells`` cells, by piece label and then distance (stable: the
+    order of ``np.lexsort((dist, label))``), go to the sight checks of
+    :func:`fallback_pick_kernel` against ``blocked``. Returns ``(picked, sizes)``: rows
+    ``(target row, target col, label)`` and the cell count of each label.
+    """
+    rows, cols = frontier.shape
+    n = rows * cols
+    f = frontier.ravel()
+    g = covered.ravel()
+    cells = np.empty(n, np.int64)
+    m = 0
+    whole = n - n % 8
+    fw = f[:whole].view(np.uint64)
+    gw = g[:whole].view(np.uint64)
+    for w in range(fw.shape[0]):
+        if fw[w] & ~gw[w] != 0:  # booleans are bytes 0 or 1: a byte-wise "and not"
+            for i in range(8 * w, 8 * w + 8):
+                if f[i] and not g[i]:
+                    cells[m] = i
+                    m += 1
+    for i in range(whole, n):
+        if f[i] and not g[i]:
+            cells[m] = i
+            m += 1
+    cells = cells[:m]
+    cell_r = cells // cols
+    cell_c = cells - cell_r * cols
+    lab, sizes = piece_labels_kernel(rows, cols, cells)
+    dist, tr, tc = nearest_cell_kernel(config, cell_r, cell_c, limit)
+    # The candidates grouped by label (a counting sort keeps the raster order within a
+    # label), then each group stably sorted by distance.
+    n_labels = sizes.shape[0]
+    start = np.zeros(n_labels + 1, np.int64)
+    for j in range(m):
+        if dist[j] <= limit and sizes[lab[j]] >= min_cells:
+            start[lab[j] + 1] += 1
+    for k in range(n_labels):
+        start[k + 1] += start[k]
+    order = np.empty(start[n_labels], np.int64)
+    fill = start[:n_labels].copy()
+    for j in range(m):
+        if dist[j] <= limit and sizes[lab[j]] >= min_cells:
+            order[fill[lab[j]]] = j
+            fill[lab[j]] += 1
+    for k in range(1, n_labels):
+        a = start[k]
+        b = start[k + 1]
+        if b - a > 1:
+            group = order[a:b].copy()
+            order[a:b] = group[np.argsort(dist[group], kind="mergesort")]
+    picked = fallback_pick_kernel(cell_r, cell_c, lab, order, tr, tc, blocked, tries)
+    return picked, sizes
+
+
+@njit(cache=True)
+def join_kernel(  # noqa: PLR0917  # pragma: no cover
+    blocked, node_xy, x, y, u0, v0, node_u, node_v, max_candidates, max_distance, max_links
+):
+    """The clear straight links of :func:`toponav.explore.graph_nav.join_candidates`.
+
+    Distances ``np.hypot(node - point)`` (the same libm ``hypot``), the ``max_candidates``
+    nearest nodes by a stable sort, tried in that order up to ``max_distance``; a node is
+    linked when the segment from ``(u0, v0)`` to its image coordinates crosses no
+    ``blocked`` cell (:func:`toponav.raycast.segment_is_clear`), until ``max_links`` are
+    linked. Returns the linked nodes' indices and distances, nearest first.
+    """
+    n = node_xy.shape[0]
+    d = np.empty(n)
+    for i in range(n):
+        d[i] = np.hypot(node_xy[i, 0] - x, node_xy[i, 1] - y)
+    order = np.argsort(d, kind="mergesort")[:max_candidates]
+    idx = np.empty(order.shape[0], np.int64)
+    dist = np.empty(order.shape[0])
+    m = 0
+    for i in order:
+        if d[i] > max_distance or m == max_links:
+            break
+        if segment_is_clear(blocked, u0, v0, node_u[i], node_v[i]):
+            idx[m] = i
+            dist[m] = d[i]
+            m += 1
+    return idx[:m], dist[:m]

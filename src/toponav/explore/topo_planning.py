@@ -12,6 +12,7 @@ explorer's state; it is not an explorer on its own.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -52,30 +53,21 @@ class FrontierPlanning:
         After ``max_goal_visits`` visits they are given up: the guarantee that no goal can
         draw the robot back for ever (exposure alone misses cells at the edge of the disc).
         """
-        frame = grid.frame
-        r, c = (int(a) for a in frame.world_to_cell(*goal_xy_m))
-        rr, cc = r + self._goal_dr, c + self._goal_dc
-        ok = (rr >= 0) & (rr < frame.rows) & (cc >= 0) & (cc < frame.cols)
-        rr, cc = rr[ok], cc[ok]
-        if rr.size == 0:
-            return
-        # The frontier mask of a window around the disc is the grid's inside the disc: a
-        # cell's mark reads its 3 x 3 neighbours, and whether its piece has ``p`` cells is
-        # decided by the piece's cells within ``p - 1`` of it, all ``p + 2`` from the edge.
-        p = self.params.min_frontier_piece_cells
-        margin = max(p, 1) + 2
-        r0, r1 = max(int(rr.min()) - margin, 0), min(int(rr.max()) + margin + 1, frame.rows)
-        c0, c1 = max(int(cc.min()) - margin, 0), min(int(cc.max()) + margin + 1, frame.cols)
-        lo = self._log_odds(grid)[r0:r1, c0:c1]
-        free = lo < grid.model.free_threshold
-        unknown = ~(free | (lo > self._occupied_threshold))
-        window = gn.frontier_mask(free, unknown, self._ignored[r0:r1, c0:c1], min_piece_cells=p)
-        hit = window[rr - r0, cc - c0]
-        rr, cc = rr[hit], cc[hit]
-        self._visits[rr, cc] += strikes
-        stale = self._visits[rr, cc] >= self.params.max_goal_visits
-        self._n_given_up += int(np.count_nonzero(stale & ~self._ignored[rr, cc]))
-        self._ignored[rr, cc] |= stale
+        u, v = self._uv(*goal_xy_m)  # frame.world_to_cell of the goal, without array calls
+        self._n_given_up += tk.visit_kernel(
+            self._log_odds(grid),
+            self._ignored,
+            self._visits,
+            math.floor(v),
+            math.floor(u),
+            self._goal_dr,
+            self._goal_dc,
+            grid.model.free_threshold,
+            self._occupied_threshold,
+            self.params.min_frontier_piece_cells,
+            strikes,
+            self.params.max_goal_visits,
+        )
 
     def _expose(self, grid: OccupancyGrid, x_m: float, y_m: float, dt_s: float) -> None:
         """Add ``dt_s`` of exposure to the frontier cells in sight near the robot.
@@ -208,8 +200,8 @@ class FrontierPlanning:
             cautious,
         )
         # The robot joins the graph through the passable cells (~blocked) with its bare body
-        # (_choose_path): the same blocked raster, so both C-spaces come from one row-distance
-        # pass.
+        # (_choose_path): the same blocked raster, so both C-spaces come from one pass of
+        # row-wise clear runs.
         config, join_free = pk.config_free_radii(blocked, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         # build_graph's graph is simple already (one edge per node pair, no self-loop, a
@@ -218,7 +210,7 @@ class FrontierPlanning:
         graph = topo.graph
         self._graph = topo
         self._decisions += 1
-        n_nodes, n_edges = graph.number_of_nodes(), graph.number_of_edges()
+        n_nodes, n_edges = graph.number_of_nodes(), _edge_count(graph)
         self._rebuilds.append((float(obs.t_s), n_nodes, n_edges))
         self._entities = {
             "grid_cells": int(np.count_nonzero(config)),
@@ -231,7 +223,7 @@ class FrontierPlanning:
         path = self._choose_path(
             graph,
             frontier=frontier,
-            free=~blocked,
+            blocked=blocked,
             occupied=occupied,
             config=config,
             join_free=join_free,
@@ -241,11 +233,15 @@ class FrontierPlanning:
         return path, frontier, unknown
 
     def _choose_path(
-        self, graph, *, frontier, free, occupied, config, join_free, grid, obs
+        self, graph, *, frontier, blocked, occupied, config, join_free, grid, obs
     ) -> gn.PlannedPath | None:
         p = self.params
         frame = grid.frame
         ids, xy = gn.node_arrays(graph)
+        # The nodes' image coordinates (for every join_candidates below) and their cells
+        # (``frame.world_to_cell`` is the floor of the same coordinates).
+        uv = frame.world_to_image(xy[:, 0], xy[:, 1])
+        node_cells = (np.floor(uv[1]).astype(np.int64), np.floor(uv[0]).astype(np.int64))
         goals = gn.goal_node_scores(
             graph,
             frontier,
@@ -253,6 +249,7 @@ class FrontierPlanning:
             radius_m=self._goal_radius_m,
             min_cells=p.min_goal_cells,
             nodes=(ids, xy),
+            node_cells=node_cells,
         )
         robot_xy = (obs.pose.x_m, obs.pose.y_m)
         # Join the robot through known free space first; a robot pressed against a wall
@@ -261,13 +258,19 @@ class FrontierPlanning:
         links: list = []
         # ``join_free``: the bare-body C-space of ``free`` (computed with ``config``).
         body = self._body_radius_cells
-        uv = frame.world_to_image(xy[:, 0], xy[:, 1])  # for every join_candidates below
-        r, c = (int(a) for a in frame.world_to_cell(*robot_xy))
+        u, v = self._uv(*robot_xy)  # frame.world_to_cell of the robot, without array calls
+        r, c = math.floor(v), math.floor(u)
         for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
-            blocked = blocked_of()
-            blocked[r, c] = False
+            join_blocked = blocked_of()
+            join_blocked[r, c] = False
             links = gn.join_candidates(
-                robot_xy, ids, xy, blocked, frame, max_candidates=p.join_candidates, node_uv=uv
+                robot_xy,
+                ids,
+                xy,
+                join_blocked,
+                frame,
+                max_candidates=p.join_candidates,
+                node_uv=uv,
             )
             if links:
                 break
@@ -277,11 +280,16 @@ class FrontierPlanning:
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
             config = _reachable_part(config, graph, links, robot_xy, frame)
-        # The goals' positions, from the node arrays (goals keep the node order).
-        goal_xy = xy[[k for k, n in enumerate(ids) if n in goals]]
-        goal_r, goal_c = frame.world_to_cell(goal_xy[:, 0], goal_xy[:, 1])
+        # The goals' cells, from the node cells (goals keep the node order).
+        is_goal = [k for k, n in enumerate(ids) if n in goals]
+        goal_r, goal_c = node_cells[0][is_goal], node_cells[1][is_goal]
+        # The goal discs (``_goal_dr``, ``_goal_dc``) as runs of columns, one per disc row.
         covered = pk.mark_discs_kernel(
-            frame.rows, frame.cols, goal_r, goal_c, self._goal_dr, self._goal_dc
+            frame.rows,
+            frame.cols,
+            goal_r,
+            goal_c,
+            gn.disc_rows(self._goal_radius_m / frame.resolution_m),
         )
         extra = {}
         targets = gn.fallback_targets(
@@ -289,18 +297,26 @@ class FrontierPlanning:
             config,
             covered,
             frame,
-            free=free,
+            blocked=blocked,
             sense_radius_m=p.fallback_radius_fraction * self._sense_m,
             min_cells=p.min_goal_cells,
         )
         grid_joins = 0
         config_blocked = ~config
         for k, (txy, count) in enumerate(targets):
+            # A target links to its nearest node in sight only.
             tlinks = gn.join_candidates(
-                txy, ids, xy, config_blocked, frame, max_candidates=p.join_candidates, node_uv=uv
+                txy,
+                ids,
+                xy,
+                config_blocked,
+                frame,
+                max_candidates=p.join_candidates,
+                node_uv=uv,
+                max_links=1,
             )
             if tlinks:
-                extra[("target", k)] = (txy, count, tlinks[:1])
+                extra[("target", k)] = (txy, count, tlinks)
             elif grid_joins < 3:
                 # Behind a door the pruned graph does not reach: join through C-space.
                 grid_joins += 1
@@ -312,7 +328,13 @@ class FrontierPlanning:
             self._no_join = bool(goals or extra)
             return None
         path = gn.plan_path(
-            graph, links, robot_xy, goals, extra_goals=extra, unknown_bonus_m=p.unknown_bonus_m
+            graph,
+            links,
+            robot_xy,
+            goals,
+            extra_goals=extra,
+            unknown_bonus_m=p.unknown_bonus_m,
+            nodes=(ids, xy),
         )
         if path is not None and p.shortcut_waypoints:
             path = gn.shortcut_path(path, robot_xy, config_blocked, frame)
@@ -321,15 +343,22 @@ class FrontierPlanning:
 
 def _reachable_part(config, graph, links, robot_xy, frame):
     """The 8-connected components of ``config`` holding the robot or a node it joins."""
-    from toponav.topology import components  # noqa: PLC0415 - heavy, only when planning
-
-    labels, sizes, _ = components.label(config, eight=True)
-    keep = np.zeros(len(sizes), dtype=bool)
     nodes = graph.nodes
     xs = np.array([robot_xy[0]] + [nodes[node]["x"] for node, _dist in links], dtype=float)
     ys = np.array([robot_xy[1]] + [nodes[node]["y"] for node, _dist in links], dtype=float)
-    for r, c in zip(*(a.tolist() for a in frame.world_to_cell(xs, ys)), strict=True):
-        if 0 <= r < frame.rows and 0 <= c < frame.cols:
-            keep[labels[r, c]] = True
-    keep[0] = False
-    return components.select_kernel(labels, keep) if keep.any() else config
+    r, c = frame.world_to_cell(xs, ys)
+    part, found = pk.reachable_kernel(np.ascontiguousarray(config, dtype=np.bool_), r, c)
+    return part if found else config
+
+
+def _edge_count(graph) -> int:
+    """``graph.number_of_edges()`` of an undirected simple graph from its adjacency sizes.
+
+    networkx sums the degree view (a Python generator over the nodes); the same count is half
+    the neighbour entries plus the self-loops (listed once, counted twice in a degree).
+    """
+    if graph.is_directed() or graph.is_multigraph():
+        return graph.number_of_edges()
+    adj = graph._adj
+    loops = sum(1 for u, nbrs in adj.items() if u in nbrs)
+    return (sum(map(len, adj.values())) + loops) // 2
