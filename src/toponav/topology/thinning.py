@@ -34,6 +34,8 @@ staircases survive. Three documented steps make it usable:
 3. **Work where the pixels are.** Each pass visits only a list of border pixels; the next list
    is the foreground within the 5 x 5 window of a deleted pixel (the rule reads ``Z0(P2)`` and
    ``Z0(P4)``, two pixels away), so a whole run costs O(free cells), not O(passes x image).
+   The kernel works on the bounding box of the foreground (raster order there is the
+   raster's), and a window already covered by the previous deleted pixel's is not read again.
 
 Reference: A. K. Jain, *Fundamentals of Digital Image Processing*, Prentice Hall 1989, 9.9;
 C. J. Hilditch, "Linear skeletons from square cupboards", Machine Intelligence 4, 1969.
@@ -51,7 +53,6 @@ from toponav.errors import InvalidParameterError
 NEIGHBOUR_OFFSETS = np.array(
     [(-1, 0), (-1, -1), (0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1)], dtype=np.int64
 )
-_PAD = 2  # the rule reads pixels two away (the neighbours of P2 and P4)
 
 
 def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray, NDArray]:
@@ -93,8 +94,10 @@ def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray, NDArray]:
         tip = nz[code] == 2 and n4 == 1
         guard[code] = 2 <= nz[code] <= 6 and z0[code] == 1 and not tip
         # 2 x 2 windows through P1: (N, NW, W), (W, SW, S), (S, SE, E), (E, NE, N).
-        block = any(bits[a] and bits[b] and bits[c] for a, b, c in ((0, 1, 2), (2, 3, 4),
-                                                                    (4, 5, 6), (6, 7, 0)))
+        block = any(
+            bits[a] and bits[b] and bits[c]
+            for a, b, c in ((0, 1, 2), (2, 3, 4), (4, 5, 6), (6, 7, 0))
+        )
         # The one-pixel-wide step removes simple pixels with exactly two 4-neighbours (the
         # corners of staircases, ``Z0 = 2`` yet 8-simple) and simple pixels of 2 x 2 blocks.
         # Simple pixels with three 4-neighbours (the centre of a T's bar) stay, so a T keeps
@@ -107,89 +110,148 @@ def _neighbour_tables() -> tuple[NDArray, NDArray, NDArray, NDArray]:
 _NZ, _Z0, _GUARD, _REMOVABLE = _neighbour_tables()
 
 
-@njit(cache=True, inline="always")
-def _code(img, flat, step):
-    """8-bit neighbour code of the pixel at flat index ``flat`` (row stride ``step``)."""
-    c = 0
-    if img[flat - step]:
-        c |= 1
-    if img[flat - step - 1]:
-        c |= 2
-    if img[flat - 1]:
-        c |= 4
-    if img[flat + step - 1]:
-        c |= 8
-    if img[flat + step]:
-        c |= 16
-    if img[flat + step + 1]:
-        c |= 32
-    if img[flat + 1]:
-        c |= 64
-    if img[flat - step + 1]:
-        c |= 128
-    return c
+def _flag_table() -> NDArray[np.uint8]:
+    """The tables above as bits of one uint8 per neighbour code (one lookup per test).
+
+    Bit 0: ``2 <= NZ <= 6`` and ``Z0 = 1``; bit 1: ``P2 * P4 * P8 != 0`` (the rule then needs
+    ``Z0(P2) != 1``); bit 2: ``P2 * P4 * P6 != 0`` (needs ``Z0(P4) != 1``); bit 3: ``Z0 = 1``;
+    bit 4: ``NZ <= 6`` (tested in the first pass); bit 5: GUARD; bit 6: REMOVABLE.
+    """
+    codes = np.arange(256)
+    p2, p4, p6, p8 = ((codes >> k) & 1 for k in (0, 2, 4, 6))
+    bits = (
+        ((_NZ >= 2) & (_NZ <= 6) & (_Z0 == 1), 0),
+        ((p2 & p4 & p8) == 1, 1),
+        ((p2 & p4 & p6) == 1, 2),
+        (_Z0 == 1, 3),
+        (_NZ <= 6, 4),
+        (_GUARD, 5),
+        (_REMOVABLE, 6),
+    )
+    return sum((cond.astype(np.int64) << k for cond, k in bits), np.zeros(256, np.int64)).astype(
+        np.uint8
+    )
+
+
+_FLAGS = _flag_table()
 
 
 @njit(cache=True, inline="always")
 def _clear(img, codes, f, step):
     """Delete pixel ``f``: clear it and its bit in the neighbour codes of its 8 neighbours.
 
-    The neighbour at bit ``k`` of ``f`` sees ``f`` at bit ``(k + 4) % 8``.
+    The neighbour at bit ``k`` of ``f`` sees ``f`` at bit ``(k + 4) % 8``. ``f`` and
+    ``step`` are uint64, as every index in these kernels: numba then needs no check for
+    negative indices (which also keeps loops from vectorising).
     """
+    one = np.uint64(1)
     img[f] = 0
     codes[f - step] &= ~np.uint8(16)
-    codes[f - step - 1] &= ~np.uint8(32)
-    codes[f - 1] &= ~np.uint8(64)
-    codes[f + step - 1] &= ~np.uint8(128)
+    codes[f - step - one] &= ~np.uint8(32)
+    codes[f - one] &= ~np.uint8(64)
+    codes[f + step - one] &= ~np.uint8(128)
     codes[f + step] &= ~np.uint8(1)
-    codes[f + step + 1] &= ~np.uint8(2)
-    codes[f + 1] &= ~np.uint8(4)
-    codes[f - step + 1] &= ~np.uint8(8)
+    codes[f + step + one] &= ~np.uint8(2)
+    codes[f + one] &= ~np.uint8(4)
+    codes[f - step + one] &= ~np.uint8(8)
 
 
 @njit(cache=True, inline="always")
-def _marks(codes, f, step, nz_t, z0_t):
+def _marks(codes, f, step, flags):
     """The published rule (the paper's four conditions) on pixel ``f``'s current codes."""
-    code = codes[f]
-    nz = nz_t[code]
-    if nz < 2 or nz > 6 or z0_t[code] != 1:
+    fl = flags[codes[f]]
+    if not fl & 1:
         return False
-    p2 = code & 1
-    p4 = (code >> 2) & 1
-    p6 = (code >> 4) & 1
-    p8 = (code >> 6) & 1
-    if p2 and p4 and p8 and z0_t[codes[f - step]] == 1:
+    if fl & 2 and flags[codes[f - step]] & 8:
         return False
-    return not (p2 and p4 and p6 and z0_t[codes[f - 1]] == 1)
+    return not (fl & 4 and flags[codes[f - np.uint64(1)]] & 8)
 
 
 @njit(cache=True)
-def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa: PLR0917
-    """Algorithm 1 on a flat, zero-padded uint8 image, in place; returns the pass count.
+def _thin_kernel(free, guarded, flags):
+    """Algorithm 1 on a boolean raster (as uint8); returns the skeleton and the pass count.
 
-    The neighbour code of every foreground pixel is kept up to date as pixels are deleted
-    (8 bit updates per deletion), so each test reads one code instead of eight pixels.
+    The work is done on a copy of the bounding box of ``free`` padded by two background
+    pixels (the rule reads pixels two away), in which raster order is that of the raster.
+    The neighbour code of every pixel is kept up to date as pixels are deleted (8 bit
+    updates per deletion), so each test reads one code instead of eight pixels.
     The image only changes in the deletion step, so the marks of the next pass are taken
     right after it, in the order the pixels to test are found.
     """
-    n = img.size
+    rows, cols = free.shape
+    out = np.zeros((rows, cols), np.bool_)
+    # Bounding box of the foreground (loops without early exit, which vectorise).
+    col_any = np.zeros(cols, np.uint8)
+    r0 = rows
+    r1 = -1
+    for r in range(rows):
+        row = free[r]
+        any_in_row = np.uint8(0)
+        for c in range(cols):
+            col_any[c] |= row[c]
+        for c in range(cols):
+            any_in_row |= row[c]
+        if any_in_row:
+            r0 = min(r0, r)
+            r1 = r
+    if r1 < 0:
+        return out, 0
+    c0 = 0
+    while not col_any[c0]:
+        c0 += 1
+    c1 = cols - 1
+    while not col_any[c1]:
+        c1 -= 1
+    height = r1 - r0 + 1
+    width = c1 - c0 + 1
+    n = (height + 4) * (width + 4)
+    img = np.zeros(n, np.uint8)
+    for r in range(height):
+        src = free[r0 + r, c0 : c0 + width]
+        dst = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
+        for c in range(width):
+            dst[c] = src[c]
+    one = np.uint64(1)
+    two = np.uint64(2)
+    step = np.uint64(width + 4)
+    # Codes of every pixel of rows and columns 2 .. (the foreground and the neighbours to
+    # the south and east of it), made row by row by the first pass.
     codes = np.zeros(n, np.uint8)
-    stamp = np.zeros(n, np.int32)
+    # Per pixel: the last pass that tested it, or ``background`` (never to be tested).
+    background = np.int32(2147483647)
+    stamp = np.full(n, background, np.int32)
     # At most one entry per foreground pixel; the image holds fewer than n.
-    marked = np.empty(n, np.int64)
-    deleted = np.empty(n, np.int64)
+    marked = np.empty(n, np.uint32)
+    deleted = np.empty(n, np.uint32)
     # The first pass tests every foreground pixel with NZ <= 6, in raster order. The test
     # reads the codes of the pixel, its north and its west neighbour, all made by then.
     count = 0
     n_marked = 0
-    for f in range(n):
-        if img[f]:
-            codes[f] = _code(img, f, step)
-            if nz_t[codes[f]] <= 6:
-                count += 1
-                if _marks(codes, f, step, nz_t, z0_t):
-                    marked[n_marked] = f
-                    n_marked += 1
+    for r in range(2, height + 3):
+        base = np.uint64(r) * step + two
+        for k in range(width + 1):
+            f = base + np.uint64(k)
+            codes[f] = (
+                img[f - step]
+                | (img[f - step - one] << 1)
+                | (img[f - one] << 2)
+                | (img[f + step - one] << 3)
+                | (img[f + step] << 4)
+                | (img[f + step + one] << 5)
+                | (img[f + one] << 6)
+                | (img[f - step + one] << 7)
+            )
+        if r == height + 2:
+            break  # the row below the foreground: codes only
+        for k in range(width):
+            f = base + np.uint64(k)
+            if img[f]:
+                stamp[f] = 0
+                if flags[codes[f]] & 16:
+                    count += 1
+                    if _marks(codes, f, step, flags):
+                        marked[n_marked] = f
+                        n_marked += 1
     passes = 0
     while count > 0:
         passes += 1
@@ -198,10 +260,11 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
         # Deletion; the guard keeps only pixels still simple in the current image.
         n_deleted = 0
         for i in range(n_marked):
-            f = marked[i]
-            if guarded and not guard_t[codes[f]]:
+            f = np.uint64(marked[i])
+            if guarded and not flags[codes[f]] & 32:
                 continue
             _clear(img, codes, f, step)
+            stamp[f] = background
             deleted[n_deleted] = f
             n_deleted += 1
         # Next pass: the pixels whose test reads a deleted pixel. P reads its 3 x 3 window
@@ -211,58 +274,109 @@ def _thin_kernel(img, step, guarded, nz_t, z0_t, guard_t, removable_t):  # noqa:
         # each pixel found is tested at once (reading the image as the next pass starts).
         count = 0
         n_marked = 0
+        prev = np.uint64(0)
         for i in range(n_deleted):
-            f = deleted[i]
-            for dr in range(-1, 3):
-                base = f + dr * step
-                for dc in range(-1, 3):
-                    if dr == 2 and dc == 2:
-                        continue
-                    g = base + dc
-                    if img[g] and stamp[g] != passes:
-                        stamp[g] = passes
-                        count += 1
-                        if _marks(codes, g, step, nz_t, z0_t):
-                            marked[n_marked] = g
-                            n_marked += 1
+            f = np.uint64(deleted[i])
+            # The pixels of the window of the previous deleted pixel are tested by now: when
+            # it is the west or the north neighbour, only four pixels of this window (in its
+            # raster order) are new.
+            d = f - prev
+            prev = f
+            if d == one:
+                new = (f - step + two, f + two, f + step + two, f + step + step + one)
+            elif d == step:
+                new = (
+                    f + step + two,
+                    f + step + step - one,
+                    f + step + step,
+                    f + step + step + one,
+                )
+            else:
+                top = f - step - one
+                for dr in range(4):
+                    base = top + np.uint64(dr) * step
+                    for dc in range(4 if dr < 3 else 3):
+                        g = base + np.uint64(dc)
+                        if stamp[g] < passes:
+                            stamp[g] = passes
+                            count += 1
+                            if _marks(codes, g, step, flags):
+                                marked[n_marked] = g
+                                n_marked += 1
+                continue
+            for g in new:
+                if stamp[g] < passes:
+                    stamp[g] = passes
+                    count += 1
+                    if _marks(codes, g, step, flags):
+                        marked[n_marked] = g
+                        n_marked += 1
     if guarded:
-        _irreducible(img, codes, step, removable_t)
-    return passes
+        _irreducible(img, codes, step, height, width, flags, stamp)
+    for r in range(height):
+        src = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
+        dst = out[r0 + r, c0 : c0 + width]
+        for c in range(width):
+            dst[c] = src[c] != 0
+    return out, passes
 
 
 @njit(cache=True)
-def _irreducible(img, codes, step, removable_t):
-    """Delete, sequentially, removable pixels (``removable_t``) until none is left.
+def _irreducible(img, codes, step, height, width, flags, queued):  # noqa: PLR0917
+    """Delete, sequentially, removable pixels (flag bit 6) until none is left.
 
-    ``codes`` holds the neighbour code of every foreground pixel and is kept up to date.
+    ``codes`` holds the neighbour code of every foreground pixel and is kept up to date;
+    the foreground lies in rows and columns ``2 ..`` of the padded image (``height`` x
+    ``width``, row stride ``step``, uint64). ``queued`` is int32 scratch; -1 marks a pixel
+    in the queue.
     """
+    one = np.uint64(1)
     n = img.size
     # A pixel is queued at most once at a time, so a ring buffer of n entries suffices.
     size = n
-    queue = np.empty(size, np.int64)
-    queued = np.zeros(n, np.bool_)
+    queue = np.empty(size, np.uint32)
     head = 0
     tail = 0
-    for f in range(n):
-        if img[f]:
+    for r in range(height):
+        base = np.uint64(r + 2) * step + np.uint64(2)
+        for k in range(width):
+            f = base + np.uint64(k)
+            # Branch-free: background entries are overwritten, their ``queued`` never read.
             queue[tail] = f
-            queued[f] = True
-            tail += 1
+            queued[f] = -1
+            tail += img[f]
+    # ``head`` and ``tail`` count entries; their ring positions wrap without a division.
+    at_head = 0
+    at_tail = tail % size
     while head < tail:
-        f = queue[head % size]
+        f = np.uint64(queue[at_head])
+        at_head += 1
+        if at_head == size:
+            at_head = 0
         head += 1
-        queued[f] = False
+        queued[f] = 0
         if not img[f]:
             continue
-        if removable_t[codes[f]]:
+        if flags[codes[f]] & 64:
             _clear(img, codes, f, step)
-            for dr in range(-1, 2):
-                for dc in range(-1, 2):
-                    g = f + dr * step + dc
-                    if img[g] and not queued[g]:
-                        queued[g] = True
-                        queue[tail % size] = g
-                        tail += 1
+            for g in (
+                f - step - one,
+                f - step,
+                f - step + one,
+                f - one,
+                f,
+                f + one,
+                f + step - one,
+                f + step,
+                f + step + one,
+            ):
+                if img[g] and queued[g] != -1:
+                    queued[g] = -1
+                    queue[at_tail] = g
+                    at_tail += 1
+                    if at_tail == size:
+                        at_tail = 0
+                    tail += 1
 
 
 def _validate(free: ArrayLike) -> NDArray[np.bool_]:
@@ -275,12 +389,8 @@ def _validate(free: ArrayLike) -> NDArray[np.bool_]:
 
 
 def _run(free: NDArray[np.bool_], guarded: bool) -> tuple[NDArray[np.bool_], int]:
-    rows, cols = free.shape
-    padded = np.zeros((rows + 2 * _PAD, cols + 2 * _PAD), np.uint8)
-    padded[_PAD:-_PAD, _PAD:-_PAD] = free
-    flat = padded.reshape(-1)
-    passes = _thin_kernel(flat, padded.shape[1], guarded, _NZ, _Z0, _GUARD, _REMOVABLE)
-    return padded[_PAD:-_PAD, _PAD:-_PAD].view(np.bool_).copy(), int(passes)
+    skeleton, passes = _thin_kernel(free.view(np.uint8), guarded, _FLAGS)
+    return skeleton, int(passes)
 
 
 def thin(free: ArrayLike) -> NDArray[np.bool_]:
