@@ -25,6 +25,7 @@ vectorization: how to make the right choices", GREC 1999, LNCS 1941 (2000), pp. 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from numba import njit
@@ -37,54 +38,179 @@ KIND_JUNCTION = 1
 KIND_RING = 2
 KIND_NAMES = ("end", "junction", "ring")
 
-_DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1], np.int64)
-_DC = np.array([0, -1, -1, -1, 0, 1, 1, 1], np.int64)
+
+@njit(cache=True, inline="always")
+def _around(f, step):
+    """The 8 neighbours of ``f`` (uint64 flat index), counter-clockwise from north.
+
+    Unsigned indices need no check for negative values (which costs more than the reads).
+    """
+    one = np.uint64(1)
+    return (
+        f - step,
+        f - step - one,
+        f - one,
+        f + step - one,
+        f + step,
+        f + step + one,
+        f + one,
+        f - step + one,
+    )
 
 
-@njit(cache=True)
-def _reduced(img, f, step, out):
+def _reduced_table() -> NDArray[np.uint8]:
+    """Reduced neighbours by 8-bit neighbour code (bit ``i``: neighbour ``i`` of ``_around``).
+
+    Row 0: the code with each diagonal dropped that has a 4-neighbour on either side (a 4-path
+    to it); row 1: how many are left; rows 2 and 3: the first and second of them (0 if none).
+    """
+    table = np.zeros((4, 256), np.uint8)
+    for code in range(256):
+        kept = [
+            i
+            for i in range(8)
+            if code >> i & 1
+            and (i % 2 == 0 or (not code >> (i - 1) & 1 and not code >> (i + 1) % 8 & 1))
+        ]
+        table[0, code] = sum(1 << i for i in kept)
+        table[1, code] = len(kept)
+        table[2, code] = kept[0] if kept else 0
+        table[3, code] = kept[1] if len(kept) > 1 else 0
+    return table
+
+
+_REDUCED = _reduced_table()
+
+
+@njit(cache=True, inline="always")
+def _code(img, f, step):
+    """8-bit neighbour code of ``f`` (bit ``i``: neighbour ``i`` of ``_around``), branch-free."""
+    one = np.uint64(1)
+    return (
+        img[f - step]
+        | (img[f - step - one] << 1)
+        | (img[f - one] << 2)
+        | (img[f + step - one] << 3)
+        | (img[f + step] << 4)
+        | (img[f + step + one] << 5)
+        | (img[f + one] << 6)
+        | (img[f - step + one] << 7)
+    )
+
+
+@njit(cache=True, inline="always")
+def _reduced(img, f, step, out, reduced):
     """Reduced neighbours of pixel ``f`` into ``out``; a diagonal counts only without a 4-path."""
+    kept = reduced[0, _code(img, f, step)]
     k = 0
-    for i in range(8):
-        dr = _DR[i]
-        dc = _DC[i]
-        g = f + dr * step + dc
-        if not img[g]:
-            continue
-        if dr != 0 and dc != 0 and (img[f + dr * step] or img[f + dc]):
-            continue
+    for i, g in enumerate(_around(f, step)):
         out[k] = g
-        k += 1
+        k += (kept >> i) & 1
     return k
 
 
 @njit(cache=True)
-def _chain_kernel(img, step):
-    """Nodes and chains of a zero-padded flat skeleton; see the module docstring."""
-    n = img.size
+def _chain_kernel(skeleton, reduced):
+    """Nodes and chains of a skeleton (uint8 raster); see the module docstring.
+
+    The work is done on a copy of the bounding box of the skeleton padded by one background
+    pixel (raster order there is the raster's); per-pixel arrays are read only on skeleton
+    pixels, so only those are initialised. Cells are returned as ``[row, col]`` of the raster.
+    """
+    rows, cols = skeleton.shape
+    label = np.full((rows, cols), np.int32(-1), np.int32)
+    col_any = np.zeros(cols, np.uint8)
+    r0 = rows
+    r1 = -1
+    for r in range(rows):
+        row = skeleton[r]
+        any_in_row = np.uint8(0)
+        for c in range(cols):
+            col_any[c] |= row[c]
+        for c in range(cols):
+            any_in_row |= row[c]
+        if any_in_row:
+            r0 = min(r0, r)
+            r1 = r
+    if r1 < 0:
+        r0 = 0
+        c0 = 0
+        height = 0
+        width = 0
+    else:
+        c0 = 0
+        while not col_any[c0]:
+            c0 += 1
+        c1 = cols - 1
+        while not col_any[c1]:
+            c1 -= 1
+        height = r1 - r0 + 1
+        width = c1 - c0 + 1
+    stride = width + 2
+    n = (height + 2) * stride
+    step = np.uint64(stride)
+    # Rounded up to whole 8-byte words, which the scan for skeleton pixels reads.
+    img = np.zeros((n + 7) // 8 * 8, np.uint8)
+    for r in range(height):
+        src = skeleton[r0 + r, c0 : c0 + width]
+        dst = img[(r + 1) * stride + 1 : (r + 1) * stride + 1 + width]
+        for c in range(width):
+            dst[c] = src[c]
+    # Skeleton pixels in raster order, with their raster row and column (8 pixels at a
+    # time: most are background).
+    pix = np.empty(n, np.uint64)
+    pix_r = np.empty(n, np.int64)
+    pix_c = np.empty(n, np.int64)
     n_pix = 0
-    for f in range(n):
-        if img[f]:
-            n_pix += 1
-    pix = np.empty(n_pix, np.int64)
-    j = 0
-    for f in range(n):
-        if img[f]:
-            pix[j] = f
-            j += 1
-    nb = np.empty(8, np.int64)
-    deg = np.zeros(n, np.int8)
+    words = img.view(np.uint64)
+    row = 0
+    row_start = 0
+    for w in range(words.size):
+        word = words[w]
+        if word == 0:
+            continue
+        for b in range(8):
+            if (word >> np.uint64(8 * b)) & np.uint64(255):
+                f = 8 * w + b
+                while f >= row_start + stride:
+                    row += 1
+                    row_start += stride
+                pix[n_pix] = f
+                pix_r[n_pix] = r0 + row - 1
+                pix_c[n_pix] = c0 + f - row_start - 1
+                n_pix += 1
+    # Per-pixel arrays, read on skeleton pixels only. A pixel with two reduced neighbours
+    # keeps them (``nb_a``, ``nb_b``): the chain walks step through those pixels.
+    row_of = np.empty(n, np.int32)
+    col_of = np.empty(n, np.int32)
+    deg = np.empty(n, np.int8)
+    nb_a = np.empty(n, np.uint32)
+    nb_b = np.empty(n, np.uint32)
+    node_of = np.empty(n, np.int32)
+    parent = np.empty(n, np.int32)
+    consumed = np.empty(n, np.bool_)
+    nb = np.empty(8, np.uint64)
+    # The neighbour offsets (uint64, wrapping: f + offsets[i] is neighbour i of f).
+    offsets = np.empty(8, np.uint64)
+    for i, g in enumerate(_around(step + np.uint64(1), step)):
+        offsets[i] = g - step - np.uint64(1)
     for i in range(n_pix):
-        deg[pix[i]] = _reduced(img, pix[i], step, nb)
-    node_of = np.full(n, -1, np.int32)
-    parent = np.full(n, -1, np.int64)
-    route_from = np.empty(n_pix + 1, np.int64)
-    route_to = np.empty(n_pix + 1, np.int64)
+        f = pix[i]
+        row_of[f] = pix_r[i]
+        col_of[f] = pix_c[i]
+        code = _code(img, f, step)
+        deg[f] = reduced[1, code]
+        nb_a[f] = f + offsets[reduced[2, code]]
+        nb_b[f] = f + offsets[reduced[3, code]]
+        node_of[f] = -1
+        parent[f] = -1
+        consumed[f] = False
+    route = np.empty((n_pix + 1, 4), np.int64)
     n_route = 0
-    node_rep = np.empty(n_pix + 1, np.int64)
+    node_rep = np.empty(n_pix + 1, np.uint64)
     node_kind = np.empty(n_pix + 1, np.int8)
     n_nodes = 0
-    stack = np.empty(n_pix + 1, np.int64)
+    stack = np.empty(n_pix + 1, np.uint64)
     for i in range(n_pix):
         f = pix[i]
         if node_of[f] >= 0 or deg[f] == 2:
@@ -105,23 +231,24 @@ def _chain_kernel(img, step):
         while head < top:
             g = stack[head]
             head += 1
-            for k in range(8):
-                h = g + _DR[k] * step + _DC[k]
+            for h in _around(g, step):
                 if img[h] and deg[h] >= 3 and node_of[h] < 0:
                     node_of[h] = n_nodes
                     stack[top] = h
                     top += 1
+        # The centroid in the coordinates of the raster padded by one (the sums and
+        # distances of those integers, in this order).
         sr = 0.0
         sc = 0.0
         for m in range(top):
-            sr += stack[m] // step
-            sc += stack[m] % step
+            sr += row_of[stack[m]] + 1
+            sc += col_of[stack[m]] + 1
         sr /= top
         sc /= top
         best = stack[0]
         best_d = 1e300
         for m in range(top):
-            d = (stack[m] // step - sr) ** 2 + (stack[m] % step - sc) ** 2
+            d = (row_of[stack[m]] + 1 - sr) ** 2 + (col_of[stack[m]] + 1 - sc) ** 2
             if d < best_d:
                 best_d = d
                 best = stack[m]
@@ -137,30 +264,29 @@ def _chain_kernel(img, step):
         while head < top:
             g = stack[head]
             head += 1
-            for k in range(8):
-                h = g + _DR[k] * step + _DC[k]
-                if node_of[h] == n_nodes and parent[h] < 0:
+            for h in _around(g, step):
+                if img[h] and node_of[h] == n_nodes and parent[h] < 0:
                     parent[h] = g
-                    route_from[n_route] = h
-                    route_to[n_route] = g
+                    route[n_route, 0] = row_of[h]
+                    route[n_route, 1] = col_of[h]
+                    route[n_route, 2] = row_of[g]
+                    route[n_route, 3] = col_of[g]
                     n_route += 1
                     stack[top] = h
                     top += 1
         n_nodes += 1
-    consumed = np.zeros(n, np.bool_)
-    chain_pix = np.empty(2 * n_pix + 2, np.int64)
+    chain_pix = np.empty(2 * n_pix + 2, np.uint64)
     chain_off = np.zeros(2 * n_pix + 2, np.int64)
-    chain_src = np.empty(2 * n_pix + 2, np.int32)
-    chain_dst = np.empty(2 * n_pix + 2, np.int32)
+    chain_src = np.empty(2 * n_pix + 2, np.int64)
+    chain_dst = np.empty(2 * n_pix + 2, np.int64)
     n_chains = 0
     used = 0
-    nb2 = np.empty(8, np.int64)
     for i in range(n_pix):
         p = pix[i]
         a = node_of[p]
         if a < 0:
             continue
-        k = _reduced(img, p, step, nb)
+        k = _reduced(img, p, step, nb, reduced)
         for t in range(k):
             q = nb[t]
             b = node_of[q]
@@ -187,9 +313,9 @@ def _chain_kernel(img, step):
                 if node_of[cur] >= 0:
                     break  # fix 2: a chain stops at the first node it reaches
                 consumed[cur] = True
-                m = _reduced(img, cur, step, nb2)
-                nxt = nb2[0] if nb2[0] != prev else nb2[1]
-                if m < 2:
+                # Not a node: two reduced neighbours.
+                nxt = nb_a[cur] if nb_a[cur] != prev else nb_b[cur]
+                if deg[cur] < 2:
                     break
                 prev = cur
                 cur = nxt
@@ -205,19 +331,17 @@ def _chain_kernel(img, step):
         node_of[s] = n_nodes
         node_rep[n_nodes] = s
         node_kind[n_nodes] = 2
-        _reduced(img, s, step, nb)
         chain_pix[used] = s
         used += 1
         prev = s
-        cur = nb[0]
+        cur = nb_a[s]
         while True:
             chain_pix[used] = cur
             used += 1
             if cur == s:
                 break
             consumed[cur] = True
-            _reduced(img, cur, step, nb2)
-            nxt = nb2[0] if nb2[0] != prev else nb2[1]
+            nxt = nb_a[cur] if nb_a[cur] != prev else nb_b[cur]
             prev = cur
             cur = nxt
         chain_src[n_chains] = n_nodes
@@ -231,10 +355,10 @@ def _chain_kernel(img, step):
     for c in range(n_chains):
         for end in (chain_pix[chain_off[c]], chain_pix[chain_off[c + 1] - 1]):
             g = end
-            while parent[g] >= 0 and parent[g] != g:
-                g = parent[g]
+            while parent[g] >= 0 and np.uint64(parent[g]) != g:
+                g = np.uint64(parent[g])
                 n_routed += 1
-    routed_pix = np.empty(used + n_routed, np.int64)
+    routed_pix = np.empty(used + n_routed, np.uint64)
     routed_off = np.zeros(n_chains + 1, np.int64)
     k = 0
     for c in range(n_chains):
@@ -243,13 +367,13 @@ def _chain_kernel(img, step):
         # The route from the first pixel, reversed: representative first.
         m = 1
         g = chain_pix[s]
-        while parent[g] >= 0 and parent[g] != g:
-            g = parent[g]
+        while parent[g] >= 0 and np.uint64(parent[g]) != g:
+            g = np.uint64(parent[g])
             m += 1
         g = chain_pix[s]
         for j in range(m - 1, -1, -1):
             routed_pix[k + j] = g
-            g = parent[g]
+            g = np.uint64(parent[g])
         k += m
         for j in range(s + 1, e):
             routed_pix[k] = chain_pix[j]
@@ -257,23 +381,38 @@ def _chain_kernel(img, step):
         g = chain_pix[e]
         routed_pix[k] = g
         k += 1
-        while parent[g] >= 0 and parent[g] != g:
-            g = parent[g]
+        while parent[g] >= 0 and np.uint64(parent[g]) != g:
+            g = np.uint64(parent[g])
             routed_pix[k] = g
             k += 1
         routed_off[c + 1] = k
+    for i in range(n_pix):
+        f = pix[i]
+        if node_of[f] >= 0:
+            label[row_of[f], col_of[f]] = node_of[f]
+    node_rc = np.empty((n_nodes, 2), np.int64)
+    for i in range(n_nodes):
+        node_rc[i, 0] = row_of[node_rep[i]]
+        node_rc[i, 1] = col_of[node_rep[i]]
+    chain_rc = np.empty((used, 2), np.int64)
+    for i in range(used):
+        chain_rc[i, 0] = row_of[chain_pix[i]]
+        chain_rc[i, 1] = col_of[chain_pix[i]]
+    routed_rc = np.empty((k, 2), np.int64)
+    for i in range(k):
+        routed_rc[i, 0] = row_of[routed_pix[i]]
+        routed_rc[i, 1] = col_of[routed_pix[i]]
     return (
-        node_of,
-        routed_pix[:k].copy(),
-        routed_off,
-        route_from[:n_route].copy(),
-        route_to[:n_route].copy(),
-        node_rep[:n_nodes].copy(),
+        label,
+        node_rc,
         node_kind[:n_nodes].copy(),
-        chain_pix[:used].copy(),
-        chain_off[: n_chains + 1].copy(),
+        route[:n_route].copy(),
         chain_src[:n_chains].copy(),
         chain_dst[:n_chains].copy(),
+        chain_rc,
+        chain_off[: n_chains + 1].copy(),
+        routed_rc,
+        routed_off,
     )
 
 
@@ -331,15 +470,6 @@ class Chains:
         return np.array(out, np.int64)
 
 
-def _unpadded_cells(flat: NDArray[np.integer], step: int) -> NDArray[np.int64]:
-    """``[row, col]`` in the unpadded raster of flat indices into the 1-padded one."""
-    out = np.empty((flat.shape[0], 2), np.int64)
-    np.floor_divide(flat, step, out=out[:, 0])
-    np.remainder(flat, step, out=out[:, 1])
-    out -= 1
-    return out
-
-
 def chain_skeleton(skeleton: ArrayLike) -> Chains:
     """Split a skeleton into nodes and node-to-node pixel chains (Algorithm 2, corrected).
 
@@ -366,31 +496,22 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         raise InvalidParameterError(
             f"skeleton must be a 2-D boolean array, got shape {arr.shape} dtype {arr.dtype}"
         )
-    rows, cols = arr.shape
-    padded = np.zeros((rows + 2, cols + 2), np.uint8)
-    padded[1:-1, 1:-1] = arr
-    step = cols + 2
-    node_of, apix, aoff, r_from, r_to, rep, kind, cpix, coff, csrc, cdst = _chain_kernel(
-        padded.reshape(-1), step
+    label, node_rc, kind, route, src, dst, rc, bounds, arc, abounds = _chain_kernel(
+        arr.view(np.uint8), _REDUCED
     )
-    node_rc = _unpadded_cells(rep, step)
-    rc = _unpadded_cells(cpix, step)
-    bounds = coff.tolist()
-    paths = tuple(rc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
-    arc = _unpadded_cells(apix, step)
-    bounds = aoff.tolist()
-    anchored = tuple(arc[bounds[i] : bounds[i + 1]] for i in range(len(csrc)))
-    label = node_of.reshape(rows + 2, cols + 2)[1:-1, 1:-1].copy()
-    a = _unpadded_cells(r_from, step).T.tolist()
-    b = _unpadded_cells(r_to, step).T.tolist()
-    route = dict(zip(zip(a[0], a[1], strict=True), zip(b[0], b[1], strict=True), strict=True))
+    # Each path a view of the kernel's flat array (one slice per chain).
+    ends = bounds.tolist()
+    paths = tuple([rc[a:b] for a, b in pairwise(ends)])
+    ends = abounds.tolist()
+    anchored = tuple([arc[a:b] for a, b in pairwise(ends)])
+    node_route = {(a, b): (c, d) for a, b, c, d in route.tolist()}
     return Chains(
-        node_rc=node_rc.reshape(-1, 2),
+        node_rc=node_rc,
         node_kind=kind,
         node_label=label,
-        node_route=route,
-        src=csrc.astype(np.int64),
-        dst=cdst.astype(np.int64),
+        node_route=node_route,
+        src=src,
+        dst=dst,
         paths=paths,
         anchored_paths=anchored,
     )
