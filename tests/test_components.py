@@ -42,3 +42,23 @@ def test_diagonal_touch_joins_only_with_eight():
     mask = np.eye(4, dtype=bool)
     assert len(label(mask, eight=True)[1]) == 2
     assert len(label(mask, eight=False)[1]) == 5
+
+
+@pytest.mark.parametrize("shape", [(0, 5), (5, 0), (0, 0)])
+def test_shapes_without_cells(shape):
+    labels, sizes, first = label(np.ones(shape, bool))
+    assert labels.shape == shape
+    assert sizes.tolist() == [0]
+    assert first.tolist() == [-1]
+
+
+def test_runs_across_many_words_equal_scipy():
+    # Rows of many 8-cell words, runs starting and ending at every offset of a word.
+    rng = np.random.default_rng(11)
+    for cols in (7, 8, 9, 15, 16, 17, 63, 64, 65, 200):
+        mask = rng.random((12, cols)) < 0.6
+        mask[:, -1] = True  # a run ending at the last column
+        ref, n = ndimage.label(mask, structure=np.ones((3, 3), bool))
+        labels, sizes, _ = label(mask, eight=True)
+        assert np.array_equal(labels, ref)
+        assert len(sizes) == n + 1

@@ -11,17 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import NDArray
 
 __all__ = ["label", "label_kernel", "select_kernel"]
-
-
-@njit(cache=True)
-def _root(parent, i):  # pragma: no cover
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]  # path halving
-        i = parent[i]
-    return i
 
 
 @njit(cache=True)
@@ -33,78 +26,103 @@ def label_kernel(mask, eight):  # pragma: no cover
     flat index (``row * cols + col``) of its first cell in raster order (``first[0] = -1``).
 
     Runs of cells along the rows are joined with the overlapping runs of the row above
-    (union-find, the root of a set is its first run in raster order), so the cost is one
-    read per cell plus one union per touching pair of runs.
+    (union-find with path halving, the root of a set is its first run in raster order), so
+    the cost is one union per touching pair of runs. The runs of a row are read off its
+    transitions (``row[c] != row[c - 1]``), found 8 cells at a time.
     """
     rows, cols = mask.shape
     max_runs = rows * (cols // 2 + 1)
-    run_r = np.empty(max_runs, np.int64)
-    run_c0 = np.empty(max_runs, np.int64)
-    run_c1 = np.empty(max_runs, np.int64)  # one past the run's last column
+    run_start = np.empty(max_runs, np.int64)  # flat index of the run's first cell
+    run_end = np.empty(max_runs, np.int64)  # one past its last
     parent = np.empty(max_runs, np.int64)
     reach = 1 if eight else 0  # a diagonal touch joins two runs only with 8-connectivity
     n_runs = 0
     prev_start = 0
     prev_end = 0
-    for r in range(rows):
+    n_words = (cols + 8) // 8
+    edge = np.zeros(8 * n_words, np.uint8)  # 1 where a run starts or ends (one past)
+    words = edge.view(np.uint64)
+    for r in range(rows if cols else 0):
+        row = mask[r].view(np.uint8)
+        edge[0] = row[0]
+        for c in range(1, cols):
+            edge[c] = row[c] ^ row[c - 1]
+        edge[cols] = row[cols - 1]
         cur_start = n_runs
         p = prev_start
-        c = 0
-        while c < cols:
-            if not mask[r, c]:
-                c += 1
-                continue
-            c0 = c
-            while c < cols and mask[r, c]:
-                c += 1
-            run_r[n_runs] = r
-            run_c0[n_runs] = c0
-            run_c1[n_runs] = c
-            parent[n_runs] = n_runs
-            # Runs of the row above touching columns [c0 - reach, c - 1 + reach].
-            while p < prev_end and run_c1[p] - 1 < c0 - reach:
-                p += 1
-            j = p
-            while j < prev_end and run_c0[j] <= c - 1 + reach:
-                a = _root(parent, j)
-                b = _root(parent, n_runs)
-                if a < b:
-                    parent[b] = a
-                elif b < a:
-                    parent[a] = b
-                j += 1
-            n_runs += 1
+        base = r * cols
+        opened = -1
+        for w in range(n_words):
+            x = words[w]
+            while x:
+                # Each set byte holds one bit: the lowest set bit is the next transition.
+                at = 8 * w + (trailing_zeros(x) >> 3)
+                x &= x - np.uint64(1)
+                if opened < 0:
+                    opened = at
+                    continue
+                start = base + opened
+                end = base + at
+                opened = -1
+                run_start[n_runs] = start
+                run_end[n_runs] = end
+                parent[n_runs] = n_runs
+                # Runs of the row above touching columns [start - reach, end - 1 + reach].
+                lo = start - cols - reach
+                hi = end - 1 - cols + reach
+                while p < prev_end and run_end[p] - 1 < lo:
+                    p += 1
+                j = p
+                while j < prev_end and run_start[j] <= hi:
+                    a = j
+                    while parent[a] != a:
+                        parent[a] = parent[parent[a]]  # path halving
+                        a = parent[a]
+                    b = n_runs
+                    while parent[b] != b:
+                        parent[b] = parent[parent[b]]
+                        b = parent[b]
+                    if a < b:
+                        parent[b] = a
+                    elif b < a:
+                        parent[a] = b
+                    j += 1
+                n_runs += 1
         prev_start = cur_start
         prev_end = n_runs
-    labels = np.zeros((rows, cols), np.int32)
+    labels = np.zeros(rows * cols, np.int32)
     run_label = np.empty(max(n_runs, 1), np.int32)
     sizes = np.zeros(n_runs + 1, np.int64)
     first = np.full(n_runs + 1, -1, np.int64)
     n = 0
     for i in range(n_runs):
-        root = _root(parent, i)
+        root = i
+        while parent[root] != root:
+            parent[root] = parent[parent[root]]
+            root = parent[root]
         if root == i:
             n += 1
             run_label[i] = n
-            first[n] = run_r[i] * cols + run_c0[i]
+            first[n] = run_start[i]
         else:
             run_label[i] = run_label[root]  # the root is an earlier run
         k = run_label[i]
-        sizes[k] += run_c1[i] - run_c0[i]
-        r = run_r[i]
-        for c in range(run_c0[i], run_c1[i]):
-            labels[r, c] = k
-    return labels, sizes[: n + 1].copy(), first[: n + 1].copy()
+        sizes[k] += run_end[i] - run_start[i]
+        labels[run_start[i] : run_end[i]] = k
+    return labels.reshape(rows, cols), sizes[: n + 1].copy(), first[: n + 1].copy()
 
 
 @njit(cache=True)
 def select_kernel(labels, keep):  # pragma: no cover
-    """``keep[labels]`` (a boolean raster of the cells whose label is kept), in one pass."""
-    rows, cols = labels.shape
-    out = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        for c in range(cols):
-            out[r, c] = keep[labels[r, c]]
+    """``keep[labels]`` (a boolean raster of the cells whose label is kept), in one pass.
+
+    Labels are read as unsigned (they are >= 0), which spares numba a negative-index test.
+    """
+    out = np.empty(labels.shape, np.bool_)
+    flat = labels.reshape(-1)
+    dst = out.reshape(-1)
+    for i in range(flat.size):
+        dst[i] = keep[np.uint32(flat[i])]
     return out
 
 
