@@ -206,11 +206,13 @@ def _thin_kernel(free, guarded, flags):
     width = c1 - c0 + 1
     n = (height + 4) * (width + 4)
     img = np.zeros(n, np.uint8)
+    n_fg = 0
     for r in range(height):
         src = free[r0 + r, c0 : c0 + width]
         dst = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
         for c in range(width):
             dst[c] = src[c]
+            n_fg += src[c]
     one = np.uint64(1)
     two = np.uint64(2)
     step = np.uint64(width + 4)
@@ -220,9 +222,9 @@ def _thin_kernel(free, guarded, flags):
     # Per pixel: the last pass that tested it, or ``background`` (never to be tested).
     background = np.int32(2147483647)
     stamp = np.full(n, background, np.int32)
-    # At most one entry per foreground pixel; the image holds fewer than n.
-    marked = np.empty(n, np.uint32)
-    deleted = np.empty(n, np.uint32)
+    # At most one entry per foreground pixel.
+    marked = np.empty(n_fg, np.uint32)
+    deleted = np.empty(n_fg, np.uint32)
     # The first pass tests every foreground pixel with NZ <= 6, in raster order. The test
     # reads the codes of the pixel, its north and its west neighbour, all made by then.
     count = 0
@@ -312,7 +314,7 @@ def _thin_kernel(free, guarded, flags):
                         marked[n_marked] = g
                         n_marked += 1
     if guarded:
-        _irreducible(img, codes, step, height, width, flags, stamp)
+        _irreducible(img, codes, step, height, width, flags, stamp, n_fg)
     for r in range(height):
         src = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
         dst = out[r0 + r, c0 : c0 + width]
@@ -322,18 +324,19 @@ def _thin_kernel(free, guarded, flags):
 
 
 @njit(cache=True)
-def _irreducible(img, codes, step, height, width, flags, queued):  # noqa: PLR0917
+def _irreducible(img, codes, step, height, width, flags, queued, n_fg):  # noqa: PLR0917
     """Delete, sequentially, removable pixels (flag bit 6) until none is left.
 
     ``codes`` holds the neighbour code of every foreground pixel and is kept up to date;
     the foreground lies in rows and columns ``2 ..`` of the padded image (``height`` x
-    ``width``, row stride ``step``, uint64). ``queued`` is int32 scratch; -1 marks a pixel
-    in the queue.
+    ``width``, row stride ``step``, uint64), at most ``n_fg`` pixels. ``queued`` is int32
+    scratch; -1 marks a pixel in the queue.
     """
     one = np.uint64(1)
-    n = img.size
-    # A pixel is queued at most once at a time, so a ring buffer of n entries suffices.
-    size = n
+    in_queue = np.int32(-1)
+    # A pixel is queued at most once at a time, so a ring buffer of n_fg + 1 entries suffices
+    # (the branch-free fill below writes one entry past the last pixel).
+    size = n_fg + 1
     queue = np.empty(size, np.uint32)
     head = 0
     tail = 0
@@ -343,7 +346,7 @@ def _irreducible(img, codes, step, height, width, flags, queued):  # noqa: PLR09
             f = base + np.uint64(k)
             # Branch-free: background entries are overwritten, their ``queued`` never read.
             queue[tail] = f
-            queued[f] = -1
+            queued[f] = in_queue
             tail += img[f]
     # ``head`` and ``tail`` count entries; their ring positions wrap without a division.
     at_head = 0
@@ -370,8 +373,8 @@ def _irreducible(img, codes, step, height, width, flags, queued):  # noqa: PLR09
                 f + step,
                 f + step + one,
             ):
-                if img[g] and queued[g] != -1:
-                    queued[g] = -1
+                if img[g] and queued[g] != in_queue:
+                    queued[g] = in_queue
                     queue[at_tail] = g
                     at_tail += 1
                     if at_tail == size:
