@@ -350,18 +350,27 @@ def _chain_kernel(skeleton, reduced):
         chain_off[n_chains] = used
         n_nodes += 1
     # Each chain continued through the junction clusters at its ends to the node pixels
-    # (the route of a cluster pixel follows ``parent`` to the representative).
+    # (the route of a cluster pixel follows ``parent`` to the representative). Only the
+    # chains with an end inside a cluster (away from its representative) change.
     n_routed = 0
+    rerouted = np.empty(n_chains, np.int64)
+    n_rerouted = 0
     for c in range(n_chains):
+        before = n_routed
         for end in (chain_pix[chain_off[c]], chain_pix[chain_off[c + 1] - 1]):
             g = end
             while parent[g] >= 0 and np.uint64(parent[g]) != g:
                 g = np.uint64(parent[g])
                 n_routed += 1
-    routed_pix = np.empty(used + n_routed, np.uint64)
-    routed_off = np.zeros(n_chains + 1, np.int64)
+        if n_routed > before:
+            rerouted[n_rerouted] = c
+            n_rerouted += 1
+            n_routed += chain_off[c + 1] - chain_off[c]
+    routed_pix = np.empty(n_routed, np.uint64)
+    routed_off = np.zeros(n_rerouted + 1, np.int64)
     k = 0
-    for c in range(n_chains):
+    for i in range(n_rerouted):
+        c = rerouted[i]
         s = chain_off[c]
         e = chain_off[c + 1] - 1
         # The route from the first pixel, reversed: representative first.
@@ -385,7 +394,7 @@ def _chain_kernel(skeleton, reduced):
             g = np.uint64(parent[g])
             routed_pix[k] = g
             k += 1
-        routed_off[c + 1] = k
+        routed_off[i + 1] = k
     for i in range(n_pix):
         f = pix[i]
         if node_of[f] >= 0:
@@ -411,6 +420,7 @@ def _chain_kernel(skeleton, reduced):
         chain_dst[:n_chains].copy(),
         chain_rc,
         chain_off[: n_chains + 1].copy(),
+        rerouted[:n_rerouted].copy(),
         routed_rc,
         routed_off,
     )
@@ -438,7 +448,8 @@ class Chains:
         the interior pixels are the chain's own.
     anchored_paths : tuple of ndarray, optional
         Each path continued through the junction clusters at its ends to the node pixels
-        (``node_rc``), as :meth:`route_to_node` routes them; ``None``: not computed.
+        (``node_rc``), as :meth:`route_to_node` routes them; ``None``: not computed. A path
+        that already ends at node pixels is its own anchored path (the same array).
     """
 
     node_rc: NDArray[np.int64]
@@ -496,14 +507,18 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         raise InvalidParameterError(
             f"skeleton must be a 2-D boolean array, got shape {arr.shape} dtype {arr.dtype}"
         )
-    label, node_rc, kind, route, src, dst, rc, bounds, arc, abounds = _chain_kernel(
+    label, node_rc, kind, route, src, dst, rc, bounds, rerouted, arc, abounds = _chain_kernel(
         arr.view(np.uint8), _REDUCED
     )
-    # Each path a view of the kernel's flat array (one slice per chain).
+    # Each path a view of the kernel's flat array (one slice per chain). A chain whose ends
+    # are node pixels already is its own anchored path (the same array); the others are
+    # views of the kernel's routed pixels.
     ends = bounds.tolist()
     paths = tuple([rc[a:b] for a, b in pairwise(ends)])
+    anchored = list(paths)
     ends = abounds.tolist()
-    anchored = tuple([arc[a:b] for a, b in pairwise(ends)])
+    for c, a, b in zip(rerouted.tolist(), ends, ends[1:], strict=False):
+        anchored[c] = arc[a:b]
     node_route = {(a, b): (c, d) for a, b, c, d in route.tolist()}
     return Chains(
         node_rc=node_rc,
@@ -513,5 +528,5 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         src=src,
         dst=dst,
         paths=paths,
-        anchored_paths=anchored,
+        anchored_paths=tuple(anchored),
     )
