@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
@@ -205,7 +206,8 @@ def _thin_kernel(free, guarded, flags):
     height = r1 - r0 + 1
     width = c1 - c0 + 1
     n = (height + 4) * (width + 4)
-    img = np.zeros(n, np.uint8)
+    # Whole 8-byte words, which the irreducible step scans for foreground.
+    img = np.zeros((n + 7) // 8 * 8, np.uint8)
     n_fg = 0
     for r in range(height):
         src = free[r0 + r, c0 : c0 + width]
@@ -314,7 +316,7 @@ def _thin_kernel(free, guarded, flags):
                         marked[n_marked] = g
                         n_marked += 1
     if guarded:
-        _irreducible(img, codes, step, height, width, flags, stamp, n_fg)
+        _irreducible(img, codes, step, flags, stamp, n_fg)
     for r in range(height):
         src = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
         dst = out[r0 + r, c0 : c0 + width]
@@ -324,30 +326,30 @@ def _thin_kernel(free, guarded, flags):
 
 
 @njit(cache=True)
-def _irreducible(img, codes, step, height, width, flags, queued, n_fg):  # noqa: PLR0917
+def _irreducible(img, codes, step, flags, queued, n_fg):  # noqa: PLR0917
     """Delete, sequentially, removable pixels (flag bit 6) until none is left.
 
     ``codes`` holds the neighbour code of every foreground pixel and is kept up to date;
-    the foreground lies in rows and columns ``2 ..`` of the padded image (``height`` x
-    ``width``, row stride ``step``, uint64), at most ``n_fg`` pixels. ``queued`` is int32
-    scratch; -1 marks a pixel in the queue.
+    ``img`` is the padded image (row stride ``step``, uint64; whole 8-byte words) with at
+    most ``n_fg`` foreground pixels. ``queued`` is int32 scratch; -1 marks a queued pixel.
     """
     one = np.uint64(1)
     in_queue = np.int32(-1)
-    # A pixel is queued at most once at a time, so a ring buffer of n_fg + 1 entries suffices
-    # (the branch-free fill below writes one entry past the last pixel).
-    size = n_fg + 1
+    # A pixel is queued at most once at a time, so a ring buffer of n_fg entries suffices.
+    size = n_fg
     queue = np.empty(size, np.uint32)
     head = 0
     tail = 0
-    for r in range(height):
-        base = np.uint64(r + 2) * step + np.uint64(2)
-        for k in range(width):
-            f = base + np.uint64(k)
-            # Branch-free: background entries are overwritten, their ``queued`` never read.
+    # The foreground in raster order, found 8 pixels at a time (the image is whole words).
+    words = img.view(np.uint64)
+    for w in range(words.size):
+        x = words[w]
+        while x:
+            f = np.uint64(8 * w) + (trailing_zeros(x) >> np.uint64(3))
+            x &= x - one
             queue[tail] = f
             queued[f] = in_queue
-            tail += img[f]
+            tail += 1
     # ``head`` and ``tail`` count entries; their ring positions wrap without a division.
     at_head = 0
     at_tail = tail % size
