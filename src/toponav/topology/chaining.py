@@ -29,6 +29,7 @@ from itertools import pairwise
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
@@ -114,8 +115,9 @@ def _chain_kernel(skeleton, reduced):
     """Nodes and chains of a skeleton (uint8 raster); see the module docstring.
 
     The work is done on a copy of the bounding box of the skeleton padded by one background
-    pixel (raster order there is the raster's); per-pixel arrays are read only on skeleton
-    pixels, so only those are initialised. Cells are returned as ``[row, col]`` of the raster.
+    pixel (raster order there is the raster's). Skeleton pixels are numbered in raster
+    order and their state is kept in arrays by that number (compact: the skeleton is a
+    small part of the box). Cells are returned as ``[row, col]`` of the raster.
     """
     rows, cols = skeleton.shape
     label = np.full((rows, cols), np.int32(-1), np.int32)
@@ -151,104 +153,101 @@ def _chain_kernel(skeleton, reduced):
     step = np.uint64(stride)
     # Rounded up to whole 8-byte words, which the scan for skeleton pixels reads.
     img = np.zeros((n + 7) // 8 * 8, np.uint8)
+    n_pix = 0
     for r in range(height):
         src = skeleton[r0 + r, c0 : c0 + width]
         dst = img[(r + 1) * stride + 1 : (r + 1) * stride + 1 + width]
         for c in range(width):
             dst[c] = src[c]
-    # Skeleton pixels in raster order, with their raster row and column (8 pixels at a
-    # time: most are background).
-    pix = np.empty(n, np.uint64)
-    pix_r = np.empty(n, np.int64)
-    pix_c = np.empty(n, np.int64)
-    n_pix = 0
+            n_pix += src[c]
+    # Skeleton pixels in raster order (8 pixels at a time: most are background): flat
+    # index, raster row and column, and the number of each pixel (``idx``, set on skeleton
+    # pixels only).
+    pix = np.empty(n_pix, np.uint64)
+    pr = np.empty(n_pix, np.int64)
+    pc = np.empty(n_pix, np.int64)
+    idx = np.empty(n, np.int32)
     words = img.view(np.uint64)
+    i = 0
     row = 0
     row_start = 0
     for w in range(words.size):
-        word = words[w]
-        if word == 0:
-            continue
-        for b in range(8):
-            if (word >> np.uint64(8 * b)) & np.uint64(255):
-                f = 8 * w + b
-                while f >= row_start + stride:
-                    row += 1
-                    row_start += stride
-                pix[n_pix] = f
-                pix_r[n_pix] = r0 + row - 1
-                pix_c[n_pix] = c0 + f - row_start - 1
-                n_pix += 1
-    # Per-pixel arrays, read on skeleton pixels only. A pixel with two reduced neighbours
-    # keeps them (``nb_a``, ``nb_b``): the chain walks step through those pixels.
-    row_of = np.empty(n, np.int32)
-    col_of = np.empty(n, np.int32)
-    deg = np.empty(n, np.int8)
-    nb_a = np.empty(n, np.uint32)
-    nb_b = np.empty(n, np.uint32)
-    node_of = np.empty(n, np.int32)
-    parent = np.empty(n, np.int32)
-    consumed = np.empty(n, np.bool_)
-    nb = np.empty(8, np.uint64)
-    # The neighbour offsets (uint64, wrapping: f + offsets[i] is neighbour i of f).
+        x = words[w]
+        while x:
+            f = 8 * w + np.int64(trailing_zeros(x) >> np.uint64(3))
+            x &= x - np.uint64(1)
+            while f >= row_start + stride:
+                row += 1
+                row_start += stride
+            pix[i] = f
+            pr[i] = r0 + row - 1
+            pc[i] = c0 + f - row_start - 1
+            idx[f] = i
+            i += 1
+    # The neighbour offsets (uint64, wrapping: f + offsets[k] is neighbour k of f).
     offsets = np.empty(8, np.uint64)
-    for i, g in enumerate(_around(step + np.uint64(1), step)):
-        offsets[i] = g - step - np.uint64(1)
+    for k, g in enumerate(_around(step + np.uint64(1), step)):
+        offsets[k] = g - step - np.uint64(1)
+    # A pixel with two reduced neighbours keeps their numbers (``nb_a``, ``nb_b``): the
+    # chain walks step through those pixels.
+    deg = np.empty(n_pix, np.int8)
+    nb_a = np.empty(n_pix, np.int32)
+    nb_b = np.empty(n_pix, np.int32)
     for i in range(n_pix):
         f = pix[i]
-        row_of[f] = pix_r[i]
-        col_of[f] = pix_c[i]
         code = _code(img, f, step)
-        deg[f] = reduced[1, code]
-        nb_a[f] = f + offsets[reduced[2, code]]
-        nb_b[f] = f + offsets[reduced[3, code]]
-        node_of[f] = -1
-        parent[f] = -1
-        consumed[f] = False
+        deg[i] = reduced[1, code]
+        # Read only when deg is 2 (a pixel number then; any value else).
+        nb_a[i] = idx[f + offsets[reduced[2, code]]]
+        nb_b[i] = idx[f + offsets[reduced[3, code]]]
+    node_of = np.full(n_pix, np.int32(-1), np.int32)
+    parent = np.full(n_pix, np.int32(-1), np.int32)
+    consumed = np.zeros(n_pix, np.bool_)
     route = np.empty((n_pix + 1, 4), np.int64)
     n_route = 0
-    node_rep = np.empty(n_pix + 1, np.uint64)
+    node_rep = np.empty(n_pix + 1, np.int64)
     node_kind = np.empty(n_pix + 1, np.int8)
     n_nodes = 0
-    stack = np.empty(n_pix + 1, np.uint64)
+    stack = np.empty(n_pix + 1, np.int64)
     for i in range(n_pix):
-        f = pix[i]
-        if node_of[f] >= 0 or deg[f] == 2:
+        if node_of[i] >= 0 or deg[i] == 2:
             continue
-        if deg[f] < 2:
-            node_of[f] = n_nodes
-            node_rep[n_nodes] = f
+        if deg[i] < 2:
+            node_of[i] = n_nodes
+            node_rep[n_nodes] = i
             node_kind[n_nodes] = 0
             n_nodes += 1
             continue
         # A cluster of touching junction pixels is one node; its representative is the
         # member closest to the cluster's centroid.
-        node_of[f] = n_nodes
+        node_of[i] = n_nodes
         top = 0
-        stack[top] = f
+        stack[top] = i
         top += 1
         head = 0
         while head < top:
             g = stack[head]
             head += 1
-            for h in _around(g, step):
-                if img[h] and deg[h] >= 3 and node_of[h] < 0:
-                    node_of[h] = n_nodes
-                    stack[top] = h
-                    top += 1
+            for hf in _around(pix[g], step):
+                if img[hf]:
+                    h = idx[hf]
+                    if deg[h] >= 3 and node_of[h] < 0:
+                        node_of[h] = n_nodes
+                        stack[top] = h
+                        top += 1
         # The centroid in the coordinates of the raster padded by one (the sums and
         # distances of those integers, in this order).
         sr = 0.0
         sc = 0.0
         for m in range(top):
-            sr += row_of[stack[m]] + 1
-            sc += col_of[stack[m]] + 1
+            sr += pr[stack[m]] + 1
+            sc += pc[stack[m]] + 1
         sr /= top
         sc /= top
         best = stack[0]
         best_d = 1e300
         for m in range(top):
-            d = (row_of[stack[m]] + 1 - sr) ** 2 + (col_of[stack[m]] + 1 - sc) ** 2
+            d = (pr[stack[m]] + 1 - sr) ** 2 + (pc[stack[m]] + 1 - sc) ** 2
             if d < best_d:
                 best_d = d
                 best = stack[m]
@@ -264,31 +263,33 @@ def _chain_kernel(skeleton, reduced):
         while head < top:
             g = stack[head]
             head += 1
-            for h in _around(g, step):
-                if img[h] and node_of[h] == n_nodes and parent[h] < 0:
-                    parent[h] = g
-                    route[n_route, 0] = row_of[h]
-                    route[n_route, 1] = col_of[h]
-                    route[n_route, 2] = row_of[g]
-                    route[n_route, 3] = col_of[g]
-                    n_route += 1
-                    stack[top] = h
-                    top += 1
+            for hf in _around(pix[g], step):
+                if img[hf]:
+                    h = idx[hf]
+                    if node_of[h] == n_nodes and parent[h] < 0:
+                        parent[h] = g
+                        route[n_route, 0] = pr[h]
+                        route[n_route, 1] = pc[h]
+                        route[n_route, 2] = pr[g]
+                        route[n_route, 3] = pc[g]
+                        n_route += 1
+                        stack[top] = h
+                        top += 1
         n_nodes += 1
-    chain_pix = np.empty(2 * n_pix + 2, np.uint64)
+    chain_pix = np.empty(2 * n_pix + 2, np.int64)
     chain_off = np.zeros(2 * n_pix + 2, np.int64)
     chain_src = np.empty(2 * n_pix + 2, np.int64)
     chain_dst = np.empty(2 * n_pix + 2, np.int64)
     n_chains = 0
     used = 0
-    for i in range(n_pix):
-        p = pix[i]
+    nb = np.empty(8, np.uint64)
+    for p in range(n_pix):
         a = node_of[p]
         if a < 0:
             continue
-        k = _reduced(img, p, step, nb, reduced)
+        k = _reduced(img, pix[p], step, nb, reduced)
         for t in range(k):
-            q = nb[t]
+            q = np.int64(idx[nb[t]])
             b = node_of[q]
             if b >= 0:
                 # Two node pixels touching: an edge with no interior pixel, listed once.
@@ -314,7 +315,7 @@ def _chain_kernel(skeleton, reduced):
                     break  # fix 2: a chain stops at the first node it reaches
                 consumed[cur] = True
                 # Not a node: two reduced neighbours.
-                nxt = nb_a[cur] if nb_a[cur] != prev else nb_b[cur]
+                nxt = np.int64(nb_a[cur] if nb_a[cur] != prev else nb_b[cur])
                 if deg[cur] < 2:
                     break
                 prev = cur
@@ -324,8 +325,7 @@ def _chain_kernel(skeleton, reduced):
             n_chains += 1
             chain_off[n_chains] = used
     # Rings without any node: the first pixel becomes a node with a self-loop chain.
-    for i in range(n_pix):
-        s = pix[i]
+    for s in range(n_pix):
         if node_of[s] >= 0 or consumed[s]:
             continue
         node_of[s] = n_nodes
@@ -334,14 +334,14 @@ def _chain_kernel(skeleton, reduced):
         chain_pix[used] = s
         used += 1
         prev = s
-        cur = nb_a[s]
+        cur = np.int64(nb_a[s])
         while True:
             chain_pix[used] = cur
             used += 1
             if cur == s:
                 break
             consumed[cur] = True
-            nxt = nb_a[cur] if nb_a[cur] != prev else nb_b[cur]
+            nxt = np.int64(nb_a[cur] if nb_a[cur] != prev else nb_b[cur])
             prev = cur
             cur = nxt
         chain_src[n_chains] = n_nodes
@@ -359,14 +359,14 @@ def _chain_kernel(skeleton, reduced):
         before = n_routed
         for end in (chain_pix[chain_off[c]], chain_pix[chain_off[c + 1] - 1]):
             g = end
-            while parent[g] >= 0 and np.uint64(parent[g]) != g:
-                g = np.uint64(parent[g])
+            while parent[g] >= 0 and parent[g] != g:
+                g = parent[g]
                 n_routed += 1
         if n_routed > before:
             rerouted[n_rerouted] = c
             n_rerouted += 1
             n_routed += chain_off[c + 1] - chain_off[c]
-    routed_pix = np.empty(n_routed, np.uint64)
+    routed_pix = np.empty(n_routed, np.int64)
     routed_off = np.zeros(n_rerouted + 1, np.int64)
     k = 0
     for i in range(n_rerouted):
@@ -376,13 +376,13 @@ def _chain_kernel(skeleton, reduced):
         # The route from the first pixel, reversed: representative first.
         m = 1
         g = chain_pix[s]
-        while parent[g] >= 0 and np.uint64(parent[g]) != g:
-            g = np.uint64(parent[g])
+        while parent[g] >= 0 and parent[g] != g:
+            g = parent[g]
             m += 1
         g = chain_pix[s]
         for j in range(m - 1, -1, -1):
             routed_pix[k + j] = g
-            g = np.uint64(parent[g])
+            g = parent[g]
         k += m
         for j in range(s + 1, e):
             routed_pix[k] = chain_pix[j]
@@ -390,27 +390,26 @@ def _chain_kernel(skeleton, reduced):
         g = chain_pix[e]
         routed_pix[k] = g
         k += 1
-        while parent[g] >= 0 and np.uint64(parent[g]) != g:
-            g = np.uint64(parent[g])
+        while parent[g] >= 0 and parent[g] != g:
+            g = parent[g]
             routed_pix[k] = g
             k += 1
         routed_off[i + 1] = k
     for i in range(n_pix):
-        f = pix[i]
-        if node_of[f] >= 0:
-            label[row_of[f], col_of[f]] = node_of[f]
+        if node_of[i] >= 0:
+            label[pr[i], pc[i]] = node_of[i]
     node_rc = np.empty((n_nodes, 2), np.int64)
     for i in range(n_nodes):
-        node_rc[i, 0] = row_of[node_rep[i]]
-        node_rc[i, 1] = col_of[node_rep[i]]
+        node_rc[i, 0] = pr[node_rep[i]]
+        node_rc[i, 1] = pc[node_rep[i]]
     chain_rc = np.empty((used, 2), np.int64)
     for i in range(used):
-        chain_rc[i, 0] = row_of[chain_pix[i]]
-        chain_rc[i, 1] = col_of[chain_pix[i]]
+        chain_rc[i, 0] = pr[chain_pix[i]]
+        chain_rc[i, 1] = pc[chain_pix[i]]
     routed_rc = np.empty((k, 2), np.int64)
     for i in range(k):
-        routed_rc[i, 0] = row_of[routed_pix[i]]
-        routed_rc[i, 1] = col_of[routed_pix[i]]
+        routed_rc[i, 0] = pr[routed_pix[i]]
+        routed_rc[i, 1] = pc[routed_pix[i]]
     return (
         label,
         node_rc,
