@@ -36,10 +36,12 @@ def assert_partition(chains, skeleton):
 
 
 def test_line_is_two_ends_and_one_chain():
-    c = chain_skeleton(sk("""
+    c = chain_skeleton(
+        sk("""
         .......
         .#####.
-        ......."""))
+        .......""")
+    )
     assert c.n_nodes == 2
     assert c.n_chains == 1
     assert list(c.node_kind) == [KIND_END, KIND_END]

@@ -96,8 +96,9 @@ def test_edge_cases():
     assert thin(np.ones((1, 7), bool)).sum() == 7  # a line is its own skeleton
 
 
-random_maps = arrays(np.bool_, st.tuples(st.integers(1, 24), st.integers(1, 24)),
-                     elements=st.booleans())
+random_maps = arrays(
+    np.bool_, st.tuples(st.integers(1, 24), st.integers(1, 24)), elements=st.booleans()
+)
 
 
 def _independently_simple(sk: np.ndarray, r: int, c: int) -> bool:
@@ -114,8 +115,10 @@ def test_checks_agree_with_an_independent_simple_point_test():
     for _ in range(30):
         sk = thin(ndimage.binary_opening(rng.random((30, 30)) < 0.7))
         for r, c in np.argwhere(sk):
-            n4 = sum(np.pad(sk, 1)[r + 1 + dr, c + 1 + dc] for dr, dc in ((-1, 0), (1, 0),
-                                                                        (0, -1), (0, 1)))
+            n4 = sum(
+                np.pad(sk, 1)[r + 1 + dr, c + 1 + dc]
+                for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))
+            )
             # A staircase corner: exactly two 4-neighbours, the pixel itself not needed.
             if n4 == 2 and np.pad(sk, 1)[r : r + 3, c : c + 3].sum() == 3:
                 assert not _independently_simple(sk, r, c), (r, c)
