@@ -214,13 +214,17 @@ def main() -> None:
         print(f"topological whole runs, seeds {args.run_seeds} (real-time factors; "
               "median and worst per arena)")  # fmt: skip
         every_bare = []
-        # One untimed run first: numba compiles (or loads from its cache) the kernels of the
-        # explorer's rarer paths on first use, which is not the run's own cost.
-        run_episode(EpisodeConfig(world=args.arenas.split(",")[0], planner="topological"))
+        every_harness = []
+        # One untimed run per arena first: numba compiles (or loads from its cache) the
+        # kernels of the explorer's rarer paths on first use, a cost of the process, not of
+        # the run. A path first taken in a timed run still pays its load there.
+        for arena in args.arenas.split(","):
+            run_episode(EpisodeConfig(world=arena, planner="topological", seed=99))
         for arena in args.arenas.split(","):
             runs = [whole_run_rtf(arena, seed) for seed in seeds]
             harness, bare, ceiling, planning = (list(column) for column in zip(*runs, strict=True))
             every_bare.extend(bare)
+            every_harness.extend(harness)
             med = statistics.median
             print(
                 f"  {arena:12s} run_episode {med(harness):5.0f}x (worst {min(harness):5.0f}x); "
@@ -233,6 +237,13 @@ def main() -> None:
             f"topological whole run: median {statistics.median(every_bare):.0f}x, worst "
             f"{worst:.0f}x real time for simulator + grid + explorer (target >= 1000x: "
             f"{'met' if worst >= 1000 else 'MISSED'})"
+        )
+        worst = min(every_harness)
+        print(
+            f"topological whole run through run_episode (world loading, simulator set-up and the "
+            f"ground-truth coverage samples included): median "
+            f"{statistics.median(every_harness):.0f}x, worst {worst:.0f}x real time "
+            f"(target >= 1000x: {'met' if worst >= 1000 else 'MISSED'})"
         )
 
 
