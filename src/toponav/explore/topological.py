@@ -170,10 +170,13 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
             plan = self._plan
             if plan is None:
                 index, tx, ty, dist = 0, x, y, 0.0
+                driving = False
             else:
-                index, tx, ty, dist = next_waypoint(
-                    plan.path.waypoints_xy_m, plan.index, x, y, self._arrive_m
-                )
+                waypoints = plan.path.waypoints_xy_m
+                index, tx, ty, dist = next_waypoint(waypoints, plan.index, x, y, self._arrive_m)
+                # No arrival, contact or recheck due: if the way is clear, the step is only
+                # the command (what _follow would return, without its bookkeeping).
+                driving = index < len(waypoints) and not obs.collided and t < plan.next_check_s
             travel, blocked, v_mps, omega = tk.follow_step_kernel(
                 self._echo, ranges, self._step_consts, theta, u, v, x, y, tx, ty, dist
             )
@@ -187,6 +190,9 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
                 )
                 return Command(0.0, 0.0)
         if self._mode == "follow":
+            if driving and not blocked:
+                plan.index = index
+                return Command(v_mps, omega)
             command = self._follow(grid, obs, travel, (index, blocked, v_mps, omega))
             if command is not None:
                 return command
