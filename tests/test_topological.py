@@ -10,6 +10,7 @@ import pytest
 from toponav.coverage import coverage
 from toponav.errors import InvalidParameterError
 from toponav.explore.base import Explorer
+from toponav.explore.motion import follow_step
 from toponav.explore.registry import make_explorer
 from toponav.explore.topological import TopologicalExplorer, TopologicalParams
 from toponav.frame import GridFrame
@@ -148,6 +149,42 @@ def test_same_seed_same_run():
     assert np.array_equal(poses_a, poses_b)
     assert np.array_equal(grid_a.log_odds, grid_b.log_odds)
     assert ex_a.stats.extra["rebuilds"] == ex_b.stats.extra["rebuilds"]
+
+
+def test_a_follow_step_with_nothing_to_note_is_the_followers_step():
+    """decide's shortcut for a plain follow step gives follow_step's command and waypoint."""
+    world = corridor_world()
+    sim = Simulator(world, ROBOT, seed=1)
+    grid = OccupancyGrid(world.frame, ROBOT)
+    obs = sim.reset(seed=1, start=Pose(0.80, 0.22, math.pi))
+    grid.update(obs.pose, obs.ranges_m)
+    explorer = TopologicalExplorer()
+    explorer.reset(ROBOT)
+    checked = 0
+    while obs.t_s < 60.0 and not explorer.status.done:
+        plan = explorer._plan
+        expected = None
+        if explorer._mode == "follow" and plan is not None and obs.t_s < plan.next_check_s:
+            index, command, event = follow_step(
+                plan.path.waypoints_xy_m,
+                plan.index,
+                obs.pose,
+                obs.ranges_m,
+                robot=ROBOT,
+                geometry=explorer._geometry,
+                params=explorer.params.follow,
+            )
+            if event == "driving" and not obs.collided:
+                expected = (index, command, plan)
+        command = explorer.decide(grid, obs)
+        if expected is not None:
+            assert command == expected[1]
+            assert expected[2].index == expected[0]
+            assert explorer._plan is expected[2]
+            checked += 1
+        obs = sim.step(command)
+        grid.update(obs.pose, obs.ranges_m)
+    assert checked > 100
 
 
 @pytest.mark.slow
