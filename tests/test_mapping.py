@@ -1,3 +1,4 @@
+import fractions
 import math
 import pickle
 import time
@@ -211,6 +212,33 @@ def test_a_robot_at_the_map_edge_updates_only_cells_inside():
     grid.update(Pose(0.01, 0.01, 0.0), np.full(24, 0.1))  # most cones point off the map
     assert grid.free_count() > 50
     assert grid.occupied_count() > 0
+
+
+def test_ranges_and_poses_of_other_types_update_like_float64():
+    """Lists, other dtypes, strided vectors and non-float pose fields are converted."""
+    _, frame = square_room()
+    ranges = np.full(24, 0.1)
+    ranges[3] = 0.15
+    reference = OccupancyGrid(frame, ROBOT)
+    reference.update(Pose(0.2, 0.2, 0.3), ranges)
+    assert reference.occupied_count() > 0
+    others = [
+        (Pose(0.2, 0.2, 0.3), list(ranges)),
+        (Pose(0.2, 0.2, 0.3), tuple(ranges)),
+        (Pose(0.2, 0.2, 0.3), np.repeat(ranges, 2)[::2]),
+        (Pose(fractions.Fraction(1, 5), np.float64(0.2), 0.3), ranges),
+    ]
+    for pose, given in others:
+        grid = OccupancyGrid(frame, ROBOT)
+        grid.update(pose, given)
+        assert grid.scans == 1
+        assert np.array_equal(grid.log_odds, reference.log_odds)
+    # Integer ranges (1 m: no echo) clear like the same floats.
+    grids = [OccupancyGrid(frame, ROBOT) for _ in range(2)]
+    grids[0].update(Pose(0.2, 0.2, 0.3), np.full(24, 1, dtype=np.int64))
+    grids[1].update(Pose(0.2, 0.2, 0.3), np.full(24, 1.0))
+    assert grids[0].free_count() > 100
+    assert np.array_equal(grids[0].log_odds, grids[1].log_odds)
 
 
 @pytest.mark.parametrize(

@@ -32,8 +32,6 @@ from toponav.types import Pose
 
 __all__ = ["InverseSonarModel", "OccupancyGrid"]
 
-_FLOAT64 = np.dtype(np.float64)
-
 
 class OccupancyGrid:
     """A log-odds occupancy grid on the world's frame, updated from the sonar ring.
@@ -197,16 +195,18 @@ class OccupancyGrid:
         OutOfMapError
             When the robot centre lies outside the map.
         """
-        ranges = ranges_m
-        # the common case (the simulator's float64 vector) costs two attribute checks
-        if type(ranges) is not np.ndarray or ranges.dtype is not _FLOAT64:
-            ranges = np.asarray(ranges, dtype=np.float64)
-        x_m, y_m, theta_rad = pose.x_m, pose.y_m, pose.theta_rad
-        try:  # the kernel takes floats, ints and numpy scalars as float64 itself
-            status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
-        except TypeError:  # ranges that are not a vector, or pose fields only float() takes
+        # The common case (the simulator's float64 vector, float pose fields) goes to the
+        # kernel as it is; the kernel takes ints and numpy scalars as float64 itself, and
+        # refuses anything else (a list, another dtype, not a vector) with a TypeError.
+        try:
+            status = scan_kernel(
+                self._buffer, self._summary, ranges_m, pose.x_m, pose.y_m, pose.theta_rad
+            )
+            ranges = ranges_m
+        except TypeError:  # ranges to convert, or pose fields only float() takes
+            ranges = np.asarray(ranges_m, dtype=np.float64)
             self._require_ranges_shape(ranges)
-            x_m, y_m, theta_rad = float(x_m), float(y_m), float(theta_rad)
+            x_m, y_m, theta_rad = float(pose.x_m), float(pose.y_m), float(pose.theta_rad)
             status = scan_kernel(self._buffer, self._summary, ranges, x_m, y_m, theta_rad)
         if status:  # (the kernel also checks the length: one range per sonar)
             self._raise_for(status, pose, ranges)
