@@ -274,15 +274,15 @@ class OccupancyGrid:
 
     def free_count(self) -> int:
         """Number of free cells (kept up to date by the update; O(1))."""
-        return int(self._summary[0])
+        return self._summary.item(0)
 
     def occupied_count(self) -> int:
         """Number of occupied cells (O(1))."""
-        return int(self._summary[1])
+        return self._summary.item(1)
 
     def known_count(self) -> int:
         """Number of cells classified free or occupied (O(1))."""
-        return int(self._summary[0] + self._summary[1])
+        return self._summary.item(0) + self._summary.item(1)
 
     def _cell_of(self, x_m: float, y_m: float) -> tuple[int, int]:
         self._frame.require_point(x_m, y_m, name="point")

@@ -31,6 +31,7 @@ class FollowPlan:
     next_check_s: float = 0.0
     goal_cells: int = 0  # frontier cells near the goal when it was chosen
     bare: bool = False  # planned on the bare C-space (no margin, no echo cells)
+    goal_uv: tuple[float, float] | None = None  # the goal's image position, once needed
 
 
 class PlanFollowing:
@@ -141,9 +142,11 @@ class PlanFollowing:
         most = self.params.min_goal_cells
         need = need if need < most else most
         # _frontier_near, but counting only up to ``need`` (a goal still worth it has many).
-        u, v = self._uv(*plan.path.goal_xy_m)
+        if plan.goal_uv is None:  # the goal stays put: its image position once per plan
+            plan.goal_uv = self._uv(*plan.path.goal_xy_m)
+        u, v = plan.goal_uv
         count = tk.frontier_count_kernel(
-            self._log_odds(grid),
+            self._lo_view if grid is self._grid else self._log_odds(grid),
             self._echo,
             self._ignored,
             u,
@@ -184,13 +187,16 @@ class PlanFollowing:
         if plan.index >= len(plan.path.waypoints_xy_m):
             return True
         x1, y1 = plan.path.waypoints_xy_m[plan.index]
-        u0, v0 = self._uv(obs.pose.x_m, obs.pose.y_m)
-        u1, v1 = self._uv(x1, y1)
+        pose = obs.pose
+        ox, oy = self._origin_xy_m  # self._uv of both ends, written out
+        res, rows = self._res_m, self._rows
+        u0, v0 = (pose.x_m - ox) / res, rows - (pose.y_m - oy) / res
+        u1, v1 = (x1 - ox) / res, rows - (y1 - oy) / res
         length = math.hypot(u1 - u0, v1 - v0)
         # min(half radius, length) / max(length, 1e-9) as conditional expressions.
         half = self._body_radius_cells * 0.5
         skip = (length if length < half else half) / (1e-9 if length < 1e-9 else length)
-        lo = self._log_odds(grid)
+        lo = self._lo_view if grid is self._grid else self._log_odds(grid)
         return not tk.segment_blocked_kernel(
             lo,
             self._echo,

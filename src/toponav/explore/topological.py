@@ -356,22 +356,25 @@ class TopologicalExplorer(PlanFollowing, FrontierPlanning):
 
     def _sample_growth(self, grid: OccupancyGrid, obs: Observation) -> None:
         t = obs.t_s
-        if self._samples:
-            self._expose(grid, obs.pose.x_m, obs.pose.y_m, t - self._samples[-1][0])
+        samples = self._samples
+        if samples:
+            pose = obs.pose
+            self._expose(grid, pose.x_m, pose.y_m, t - samples[-1][0])
         known = grid.known_count()
-        self._samples.append((t, known))
+        samples.append((t, known))
         self._stall_memo.clear()
-        self._next_sample_s = t + self.params.growth_sample_s
+        p = self.params
+        self._next_sample_s = t + p.growth_sample_s
         # Keep a little more than one window of samples.
-        horizon = t - self.params.growth_window_s - 2 * self.params.growth_sample_s
-        while len(self._samples) > 2 and self._samples[1][0] < horizon:
-            self._samples.pop(0)
+        horizon = t - p.growth_window_s - 2 * p.growth_sample_s
+        while len(samples) > 2 and samples[1][0] < horizon:
+            samples.pop(0)
         # Progress for the stuck test: ``min_goal_cells`` more known cells than ever before
         # (the last goals of an almost explored arena add only a few cells each), or more
         # frontier cells given up (the explorer is working through its goals; both counts
         # only grow and are bounded, so this cannot postpone "stuck" for ever).
         progress = known + self._n_given_up
-        if self._best_known < 0 or progress >= self._best_known + self.params.min_goal_cells:
+        if self._best_known < 0 or progress >= self._best_known + p.min_goal_cells:
             self._last_growth_s = t
             self._best_known = progress
 
