@@ -5,11 +5,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from toponav.ray_bounds import FREE_BINS, _strip_skip, free_range_table, range_tables, ring_raster
-from toponav.raycast import cast_ray, cast_ray_cell_kernel, first_hit_distance
+from toponav.ray_bounds import (
+    FREE_BINS,
+    _echo_masks,
+    _offset_table,
+    _strip_skip,
+    free_range_table,
+    range_tables,
+    ring_raster,
+)
+from toponav.raycast import cast_ray, cast_ray_cell_kernel, first_hit_distance, pad_blocked
 from toponav.sonar import surface_normals
 
 worlds = st.integers(0, 2**32 - 1).map(lambda s: np.random.default_rng(s).random((40, 40)) < 0.08)
@@ -144,3 +153,56 @@ def test_echo_range_table_skips_walls_seen_obliquely():
     oblique = FREE_BINS // 2 + FREE_BINS // 6
     assert free[30, 3, oblique] < echo[30, 3, oblique]
     assert range_tables(occ, 15.0)[1].size == 0  # no normals: no echo table
+
+
+def _reference_tables(occ, range_cells, normals, cos_max):
+    """The tables by their definition: every exposed blocked cell, every offset, every bin."""
+    reach = range_cells + 1.0
+    table = _offset_table(reach)
+    rows, cols = occ.shape
+    cap = math.floor(reach * 8)
+    free = np.full((rows * cols, FREE_BINS), cap)
+    echo = free.copy()
+    padded = pad_blocked(occ)
+    fronts = _echo_masks(normals.astype(np.float64).reshape(-1), rows, cols, cos_max)
+    dv, du = table[:, 0].astype(int), table[:, 1].astype(int)
+    for r, c in zip(*np.nonzero(padded), strict=True):
+        window = padded[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2]
+        if window.all():
+            continue
+        passing = 0
+        for rr in range(r - 1, r + 2):
+            for cc in range(c - 1, c + 2):
+                if not (0 <= rr < rows + 2 and 0 <= cc < cols + 2):
+                    passing = 2**64 - 1
+                elif (rr, cc) != (r, c):
+                    passing |= int(fronts[rr, cc])
+        fr, fc = r - 1 - dv, c - 1 - du
+        ok = (fr >= 0) & (fc >= 0) & (fr < rows) & (fc < cols)
+        ok[ok] = ~occ[fr[ok], fc[ok]]
+        for m in range(table.shape[1] - 4):
+            use = ok & (m < table[:, 3])
+            cells = fr[use] * cols + fc[use]
+            bins = (table[use, 2].astype(int) + m) % FREE_BINS
+            q = table[use, 4 + m].astype(int)
+            np.minimum.at(free, (cells, bins), q)
+            echoes = np.array([(passing >> int(b)) & 1 for b in bins], bool) | (q == 0)
+            np.minimum.at(echo, (cells[echoes], bins[echoes]), q[echoes])
+    return free.reshape(-1), echo.reshape(-1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_range_tables_equal_their_definition(seed):
+    """The pruned fill (offsets another blocked cell provably beats are skipped) gives
+    exactly the minimum over every exposed blocked cell, in both tables."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random((int(rng.integers(8, 30)), int(rng.integers(8, 30)))) < (0.03 + 0.1 * seed)
+    occ[5:7, 2:20] = seed % 2 == 0  # a straight wall, two cells thick
+    range_cells = (3.0, 5.5, 8.0)[seed % 3]
+    cos_max = (math.cos(math.radians(22.5)), math.cos(1.2), 0.1)[seed % 3]
+    normals = surface_normals(occ, sigma_cells=(1.0, 0.5)[seed % 2])
+    free, echo = range_tables(occ, range_cells, normals, cos_max)
+    ref_free, ref_echo = _reference_tables(occ, range_cells, normals, cos_max)
+    np.testing.assert_array_equal(free, ref_free)
+    np.testing.assert_array_equal(echo, ref_echo)
+    np.testing.assert_array_equal(range_tables(occ, range_cells)[0], ref_free)

@@ -11,7 +11,9 @@ traversal start counting from a distance known to be free:
   pass): the same bound counting only the walls a hit on which could pass the rule in that
   bin. Two thirds of the hits were reflected away; this look-up now settles most of those
   rays (25-30 % less ring time), and the free-range entry still tells the traversal of
-  the others where to start;
+  the others where to start. The fill skips the offsets of a blocked cell that a blocked
+  neighbour provably beats in every bin (:func:`_fill_plan`), half the work, with the
+  tables unchanged;
 - :func:`ring_raster` and :func:`_strip_skip`: strip-by-strip tests along a ray's major axis,
   one mask look-up per cell along (for ranges too long for the tables).
 
@@ -196,9 +198,11 @@ def _offset_table(reach_cells: float) -> NDArray[np.float64]:
                 a0 = b * width - _FREE_EPS_RAD
                 a1 = (b + 1) * width + _FREE_EPS_RAD
                 d = dist
-                if dist > 0.0 and math.remainder(near - 0.5 * (a0 + a1), 2.0 * math.pi) ** 2 > (
-                    0.5 * (a1 - a0)
-                ) ** 2:
+                if (
+                    dist > 0.0
+                    and math.remainder(near - 0.5 * (a0 + a1), 2.0 * math.pi) ** 2
+                    > (0.5 * (a1 - a0)) ** 2
+                ):
                     entry = min(_entry_distance(a0, box), _entry_distance(a1, box))
                     if entry < math.inf:  # (a miss cannot happen; the square bound stays)
                         d = max(dist, entry * (1.0 - 1e-12) - 1e-9)
@@ -251,48 +255,162 @@ def _echo_masks(normals, rows, cols, cos_max_inc):
     return out
 
 
+#: The 8 neighbour steps ``(dr, dc)``; bit ``t`` of a neighbour mask stands for step ``t``.
+_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+@functools.cache
+def _fill_plan(reach_cells: float) -> tuple[NDArray, ...]:
+    """The offset table of :func:`_offset_table` in the form :func:`_fill_tables` reads.
+
+    Returns ``(dv, du, lines, nonzero, bin_mask, near, skip, counts, active)``:
+
+    - ``lines[i]``: the 64 entries offset ``i`` gives (255 outside its bins, a no-op under
+      ``min``), so one offset is one vector ``min`` per table row; ``nonzero[i]`` is 255
+      where that entry is not 0 (an entry of 0 lowers the echo table whatever the rule);
+    - ``bin_mask[i]``: its bins as bits; ``near[i]``: a neighbour offset (the only ones with
+      entries of 0);
+    - ``skip[m, i]``: offset ``i`` of a blocked cell cannot lower any entry when the cells at
+      the neighbour steps in mask ``m`` are processed blocked cells: for each of its bins
+      some step ``t`` in ``m`` leads to an offset strictly closer to the free cell that gives
+      that bin an entry no larger (the neighbour's pair then lowers it at least as far, or is
+      skipped for the same reason with a shorter offset, and so on: the chain ends);
+    - ``active[m, :counts[m]]``: the offsets not skipped under mask ``m``.
+    """
+    table = _offset_table(reach_cells)
+    n = table.shape[0]
+    dv = table[:, 0].astype(np.int64)
+    du = table[:, 1].astype(np.int64)
+    first = table[:, 2].astype(np.int64)
+    n_bins = table[:, 3].astype(np.int64)
+    q = table[:, 4:].astype(np.int64)
+    # One entry per (offset, bin) pair the offset gives.
+    pair_i, pair_m = np.nonzero(np.arange(q.shape[1])[None, :] < n_bins[:, None])
+    pair_b = (first[pair_i] + pair_m) & (FREE_BINS - 1)
+    pair_q = q[pair_i, pair_m]
+    lines = np.full((n, FREE_BINS), 255, np.int64)
+    np.minimum.at(lines, (pair_i, pair_b), pair_q)
+    k = int(max(np.abs(dv).max(), np.abs(du).max())) + 1
+    index = np.full((2 * k + 1, 2 * k + 1), -1, np.int64)
+    index[dv + k, du + k] = np.arange(n)
+    dominated = np.zeros(pair_i.size, np.int64)  # per pair: bits of the dominating steps
+    for t, (tv, tu) in enumerate(_STEPS):
+        j = index[dv + tv + k, du + tu + k]
+        closer = (j >= 0) & ((dv + tv) ** 2 + (du + tu) ** 2 < dv**2 + du**2)
+        better = lines[np.where(closer, j, 0)[pair_i], pair_b] <= pair_q
+        dominated |= np.where(closer[pair_i] & better, 1 << t, 0)
+    # Pairs come grouped by offset (every offset has a bin): reduce each group.
+    covered = (dominated[:, None] & np.arange(256)[None, :]) != 0
+    starts = np.flatnonzero(np.r_[True, pair_i[1:] != pair_i[:-1]])
+    skip = np.ascontiguousarray(np.logical_and.reduceat(covered, starts, axis=0).T)
+    counts = (~skip).sum(axis=1)
+    active = np.zeros((256, n), np.int32)
+    for m in range(256):
+        active[m, : counts[m]] = np.flatnonzero(~skip[m])
+    bin_mask = np.zeros(n, np.uint64)
+    np.bitwise_or.at(bin_mask, pair_i, np.left_shift(np.uint64(1), pair_b.astype(np.uint64)))
+    near = (np.abs(dv) <= 1) & (np.abs(du) <= 1)
+    lines = lines.astype(np.uint8)
+    plan = (
+        dv,
+        du,
+        lines,
+        np.where(lines != 0, 255, 0).astype(np.uint8),
+        bin_mask,
+        near,
+        skip.astype(np.uint8),
+        counts.astype(np.int64),
+        active,
+    )
+    for array in plan:
+        array.setflags(write=False)  # shared by every table of this reach
+    return plan
+
+
 @njit(cache=True)
-def _fill_free_range(padded1, front_masks, offsets, out, echo):
-    rows = padded1.shape[0] - 2
-    cols = padded1.shape[1] - 2
+def _fill_tables(big, pad, front_masks, plan, out, echo):  # noqa: PLR0917
+    """Lower ``out`` (and ``echo``) by every blocked cell in reach of each free cell.
+
+    ``big`` is the raster with a blocked border of ``pad`` cells (at least the offsets'
+    reach plus one, so a free cell is one look-up); ``out``, ``echo`` are the tables as
+    ``(cells, FREE_BINS)`` rows (``echo`` with no rows: none). Blocked cells of the
+    1-padded raster with a free neighbour ("exposed") are processed; of each, the offsets
+    :func:`_fill_plan` cannot rule out, given which neighbours are exposed too: for the
+    echo table a neighbour counts only if its bins that may echo include this cell's, and
+    an offset none of whose bins may echo (and which has no entry of 0) is a no-op there.
+    """
+    dv_t, du_t, lines, nonzero, bin_mask, near, skip, counts, active = plan
+    rows = big.shape[0] - 2 * pad
+    cols = big.shape[1] - 2 * pad
     with_echo = echo.shape[0] > 0
-    for r in range(padded1.shape[0]):
-        for c in range(padded1.shape[1]):
-            if not padded1[r, c]:
+    exposed = np.zeros(big.shape, np.bool_)
+    passing = np.zeros(big.shape, np.uint64)
+    full = np.uint64(0xFFFFFFFFFFFFFFFF)
+    # Pass 1: the exposed cells of the 1-padded raster and, per cell, the bins in which a hit
+    # on it could be an echo: its front cell is one of its 8 neighbours (off the 1-padded
+    # raster: the faces decide, any bin). Beyond the 1-padded raster ``big`` is blocked, so
+    # those cells never make a cell exposed.
+    for r in range(pad - 1, pad + rows + 1):
+        for c in range(pad - 1, pad + cols + 1):
+            if not big[r, c]:
                 continue
             inner = True  # a blocked cell with no free neighbour is never touched first
-            for rr in range(max(r - 1, 0), min(r + 2, padded1.shape[0])):
-                for cc in range(max(c - 1, 0), min(c + 2, padded1.shape[1])):
-                    if not padded1[rr, cc]:
+            for rr in range(r - 1, r + 2):
+                for cc in range(c - 1, c + 2):
+                    if not big[rr, cc]:
                         inner = False
             if inner:
                 continue
-            # Bins in which a hit on this cell could be an echo: its front cell is one of
-            # its 8 neighbours (off the raster: the faces decide, any bin).
-            passing = np.uint64(0)
+            exposed[r, c] = True
             if with_echo:
+                p = np.uint64(0)
                 for rr in range(r - 1, r + 2):
                     for cc in range(c - 1, c + 2):
-                        if rr < 0 or cc < 0 or rr >= rows + 2 or cc >= cols + 2:
-                            passing = np.uint64(0xFFFFFFFFFFFFFFFF)
+                        fr = rr - pad + 1
+                        fc = cc - pad + 1
+                        if fr < 0 or fc < 0 or fr >= rows + 2 or fc >= cols + 2:
+                            p = full
                         elif rr != r or cc != c:
-                            passing |= front_masks[rr, cc]
-            for i in range(offsets.shape[0]):
-                row = r - 1 - int(offsets[i, 0])
-                col = c - 1 - int(offsets[i, 1])
-                if row < 0 or col < 0 or row >= rows or col >= cols or padded1[row + 1, col + 1]:
-                    continue
-                first = int(offsets[i, 2])
-                base = (row * cols + col) * FREE_BINS
-                for m in range(int(offsets[i, 3])):
-                    b = (first + m) & (FREE_BINS - 1)
-                    q = int(offsets[i, 4 + m])
-                    out[base + b] = min(out[base + b], q)
-                    if with_echo:
-                        # Branch-free (the bins alternate unpredictably): q where a hit may
-                        # echo, or at distance 0 (no rule there), else past any entry.
-                        skip = 1 - ((passing >> np.uint64(b)) & np.uint64(1))
-                        echo[base + b] = min(echo[base + b], q + 256 * int(skip) * (q > 0))
+                            p |= front_masks[fr, fc]
+                passing[r, c] = p
+    npass = np.empty(FREE_BINS, np.uint8)
+    flat = big.reshape(-1)
+    stride = big.shape[1]
+    for r in range(pad - 1, pad + rows + 1):
+        for c in range(pad - 1, pad + cols + 1):
+            if not exposed[r, c]:
+                continue
+            p = passing[r, c]
+            nb_out = 0
+            nb_echo = 0
+            for t in range(8):
+                step = t + (t >= 4)  # the steps of _STEPS: the 3 x 3 block without its centre
+                rr = r + step // 3 - 1
+                cc = c + step % 3 - 1
+                if exposed[rr, cc]:
+                    nb_out |= 1 << t
+                    if (p & ~passing[rr, cc]) == 0:
+                        nb_echo |= 1 << t
+            if with_echo:
+                for b in range(FREE_BINS):
+                    npass[b] = 0 if (p >> np.uint64(b)) & np.uint64(1) else 255
+            listed = nb_echo if with_echo else nb_out  # nb_echo <= nb_out: a superset
+            here = r * stride + c
+            for k in range(counts[listed]):
+                i = active[listed, k]
+                dv = dv_t[i]
+                du = du_t[i]
+                if flat[here - dv * stride - du]:
+                    continue  # the free cell of this offset is blocked (or off the raster)
+                cell = (r - pad - dv) * cols + (c - pad - du)
+                if not skip[nb_out, i]:
+                    for b in range(FREE_BINS):
+                        out[cell, b] = min(out[cell, b], lines[i, b])
+                if with_echo and (near[i] or (bin_mask[i] & p) != 0):
+                    # Branch-free: an entry where a hit may echo or is at distance 0 (no
+                    # rule there), else 255 (no change).
+                    for b in range(FREE_BINS):
+                        echo[cell, b] = min(echo[cell, b], lines[i, b] | (nonzero[i, b] & npass[b]))
 
 
 def free_range_table(blocked: NDArray[np.bool_], range_cells: float) -> NDArray[np.uint8]:
@@ -366,5 +484,13 @@ def range_tables(
     else:
         masks = np.zeros((1, 1), np.uint64)
         echo = np.zeros(0, np.uint8)
-    _fill_free_range(pad_blocked(blocked), masks, _offset_table(reach), out, echo)
+    pad = math.ceil(reach) + 2  # the offsets reach ceil(reach) + 1 cells from a padded cell
+    _fill_tables(
+        pad_blocked(blocked, pad),
+        pad,
+        masks,
+        _fill_plan(reach),
+        out.reshape(-1, FREE_BINS),
+        echo.reshape(-1, FREE_BINS),
+    )
     return out, echo
