@@ -117,6 +117,27 @@ def test_polygon_fill_matches_area_and_carving_frees_cells():
     assert occ[80, 30]
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    pts=st.lists(st.tuples(coord_x, coord_y), min_size=3, max_size=9),
+    snap=st.booleans(),
+)
+def test_polygon_inside_is_the_even_odd_rule_at_every_centre(pts, snap):
+    """Each centre: an odd number of edges crossing its scanline (half-open in y) at or
+    left of it. Self-intersecting outlines and vertices on centres included."""
+    if snap:  # vertices on cell centres and grid lines: the tie cases
+        pts = [(round(x * 200) / 200, round(y * 200) / 200) for x, y in pts]
+    inside = polygon_inside(FRAME, pts)
+    xs = (np.arange(FRAME.cols) + 0.5) * FRAME.resolution_m
+    ys = (FRAME.rows - np.arange(FRAME.rows) - 0.5) * FRAME.resolution_m
+    expected = np.zeros(FRAME.shape, bool)
+    for (ax, ay), (bx, by) in zip(pts, pts[1:] + pts[:1], strict=True):
+        for row, y in enumerate(ys):
+            if min(ay, by) <= y < max(ay, by):
+                expected[row] ^= ax + (y - ay) * (bx - ax) / (by - ay) <= xs
+    np.testing.assert_array_equal(inside, expected)
+
+
 def test_boundary_occupies_everything_outside():
     frame = GridFrame((54, 54), 0.01, (-0.02, -0.02))
     occ = rasterize(frame, [], boundary=((0, 0), (0.5, 0), (0.5, 0.5), (0, 0.5)))

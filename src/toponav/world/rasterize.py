@@ -24,6 +24,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from toponav.errors import InvalidParameterError
@@ -108,12 +109,17 @@ def _centres(frame: GridFrame) -> tuple[NDArray, NDArray]:
 
 def _window(frame: GridFrame, xmin: float, ymin: float, xmax: float, ymax: float):
     """Row/column slices covering a world-space box (clipped to the raster), or None."""
-    u0, v1 = frame.world_to_image(xmin, ymin)
-    u1, v0 = frame.world_to_image(xmax, ymax)
-    c0 = max(math.floor(float(u0)) - 1, 0)
-    c1 = min(math.floor(float(u1)) + 2, frame.cols)
-    r0 = max(math.floor(float(v0)) - 1, 0)
-    r1 = min(math.floor(float(v1)) + 2, frame.rows)
+    # GridFrame.world_to_image's formula on plain floats (the same IEEE operations).
+    ox, oy = frame.origin_xy_m
+    res = frame.resolution_m
+    u0 = (float(xmin) - ox) / res
+    u1 = (float(xmax) - ox) / res
+    v0 = frame.rows - (float(ymax) - oy) / res
+    v1 = frame.rows - (float(ymin) - oy) / res
+    c0 = max(math.floor(u0) - 1, 0)
+    c1 = min(math.floor(u1) + 2, frame.cols)
+    r0 = max(math.floor(v0) - 1, 0)
+    r1 = min(math.floor(v1) + 2, frame.rows)
     if c0 >= c1 or r0 >= r1:
         return None
     return slice(r0, r1), slice(c0, c1)
@@ -139,35 +145,53 @@ def _segment_patch(frame: GridFrame, segment: Segment, *, open_cells: bool = Fal
         return None
     rows, cols = win
     xs, ys = _centres(frame)
-    cx = xs[cols][None, :]
-    cy = ys[rows][:, None]
-    dx, dy = x1 - x0, y1 - y0
+    local = np.empty((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+    _segment_kernel(
+        xs[cols],
+        ys[rows],
+        tuple(map(float, (x0, y0, x1, y1, half, frame.resolution_m))),
+        open_cells,
+        local,
+    )
+    return rows, cols, local
+
+
+@njit(cache=True)
+def _segment_kernel(xs, ys, geometry, open_cells, out):
+    """The cells of :func:`_segment_patch` whose centres are ``xs`` x ``ys`` (into ``out``).
+
+    Near: the centre lies within ``half`` of the segment. Supercover: a cell square meets
+    the segment iff the bounding boxes overlap and the segment's line separates (or
+    touches) the square's corners (separating-axis test); the square is nudged by a 1e-7
+    cell so ties on grid lines go one way only.
+    """
+    x0, y0, x1, y1, half, res = geometry
+    dx = x1 - x0
+    dy = y1 - y0
     length2 = dx * dx + dy * dy
-    if length2 > 0:
-        t = np.clip(((cx - x0) * dx + (cy - y0) * dy) / length2, 0.0, 1.0)
-    else:
-        t = np.zeros((1, 1))
-    near = np.hypot(cx - (x0 + t * dx), cy - (y0 + t * dy)) <= half
-    # Supercover: a cell square meets the segment iff the bounding boxes overlap and the
-    # segment's line separates (or touches) the square's corners (separating-axis test).
-    # The square is nudged by a 1e-7 cell so ties on grid lines go one way only.
-    nudge = 1e-7 * frame.resolution_m
-    h = frame.resolution_m / 2.0
+    nudge = 1e-7 * res
+    h = res / 2.0
     if open_cells:
         h -= nudge
-    else:
-        cx = cx - nudge
-        cy = cy + nudge
-    box = (
-        (cx + h >= min(x0, x1))
-        & (cx - h <= max(x0, x1))
-        & (cy + h >= min(y0, y1))
-        & (cy - h <= max(y0, y1))
-    )
-    nx, ny = -dy, dx
-    centre_side = nx * (cx - x0) + ny * (cy - y0)
-    cover = box & (np.abs(centre_side) <= h * (abs(nx) + abs(ny)))
-    return rows, cols, near | cover
+    nx = -dy
+    ny = dx
+    reach = h * (abs(nx) + abs(ny))
+    lo_x, hi_x = min(x0, x1), max(x0, x1)
+    lo_y, hi_y = min(y0, y1), max(y0, y1)
+    for r in range(ys.size):
+        for c in range(xs.size):
+            cx = xs[c]
+            cy = ys[r]
+            t = 0.0
+            if length2 > 0:
+                t = min(max(((cx - x0) * dx + (cy - y0) * dy) / length2, 0.0), 1.0)
+            near = math.hypot(cx - (x0 + t * dx), cy - (y0 + t * dy)) <= half
+            if not open_cells:
+                cx = cx - nudge
+                cy = cy + nudge
+            box = cx + h >= lo_x and cx - h <= hi_x and cy + h >= lo_y and cy - h <= hi_y
+            side = nx * (cx - x0) + ny * (cy - y0)
+            out[r, c] = near or (box and abs(side) <= reach)
 
 
 def _full(frame: GridFrame, patch: Patch | None) -> NDArray[np.bool_]:
@@ -190,16 +214,41 @@ def polygon_inside(frame: GridFrame, points: Sequence[tuple[float, float]]) -> N
     x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
     xs, ys = _centres(frame)
     mask = np.zeros(frame.shape, dtype=bool)
-    lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
-    for row, y in enumerate(ys):
-        # Half-open rule [lo, hi) so a vertex on the scanline is counted once.
-        crossing = (lo <= y) & (y < hi)
-        if not crossing.any():
-            continue
-        ax, ay, bx, by = x0[crossing], y0[crossing], x1[crossing], y1[crossing]
-        x_cross = np.sort(ax + (y - ay) * (bx - ax) / (by - ay))
-        mask[row] = np.searchsorted(x_cross, xs, side="right") % 2 == 1
+    _scanline_fill(np.ascontiguousarray(x0), np.ascontiguousarray(y0), x1, y1, xs, ys, mask)
     return mask
+
+
+@njit(cache=True)
+def _scanline_fill(x0, y0, x1, y1, xs, ys, mask):  # noqa: PLR0917
+    """Even-odd scanline fill of the polygon with edges ``(x0, y0) -> (x1, y1)``.
+
+    A cell centre ``(xs[c], ys[r])`` is inside when an odd number of the edges crossing
+    scanline ``ys[r]`` cross it at ``x <= xs[c]``. That parity does not depend on the order
+    of the crossings, so each crossing flips the columns from the first centre at or right
+    of it (a binary search on the sorted ``xs``) and a running parity fills the row.
+    """
+    n_edges = x0.size
+    flips = np.zeros(xs.size + 1, np.bool_)
+    for row in range(ys.size):
+        y = ys[row]
+        crossed = False
+        for e in range(n_edges):
+            lo = min(y0[e], y1[e])
+            hi = max(y0[e], y1[e])
+            # Half-open rule [lo, hi) so a vertex on the scanline is counted once.
+            if lo <= y < hi:
+                x = x0[e] + (y - y0[e]) * (x1[e] - x0[e]) / (y1[e] - y0[e])
+                j = np.searchsorted(xs, x)  # first centre with xs[j] >= x
+                flips[j] = not flips[j]
+                crossed = True
+        if not crossed:
+            continue
+        parity = False
+        for c in range(xs.size):
+            parity ^= flips[c]
+            flips[c] = False
+            mask[row, c] = parity
+        flips[xs.size] = False
 
 
 def _circle_patch(frame: GridFrame, circle: Circle) -> Patch | None:
