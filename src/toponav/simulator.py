@@ -239,7 +239,12 @@ class Simulator:
         # The float arrays (offsets in words), then the byte arrays (offsets in bytes of the
         # buffer's uint8 view); the float32 normals are widened exactly.
         floats = [
-            params, self._state, self._geometry, clear, normals, self._noise,
+            params,
+            self._state,
+            self._geometry,
+            clear,
+            normals,
+            self._noise,
             self._ring.ray_angles(),
         ]
         offsets = np.cumsum([0] + [a.size for a in floats])
@@ -251,10 +256,13 @@ class Simulator:
         for i, key in enumerate((P_O_OCC, P_O_PADDED, P_O_MASKS, P_O_TABLE, P_O_ECHO)):
             params[key] = boffsets[i]
         buf = np.zeros(-(-int(boffsets[-1]) // 8))
-        buf[: offsets[-1]] = np.concatenate([a.ravel().astype(np.float64) for a in floats])
-        buf.view(np.uint8)[boffsets[0] : boffsets[-1]] = np.concatenate(
-            [a.ravel().astype(np.uint8) for a in cells]
-        )
+        # Each array straight into its slot (the casts are the astype ones: float32 widened
+        # exactly, bool as 0/1): no temporary copies of the megabyte tables.
+        for a, start in zip(floats, offsets[:-1], strict=True):
+            buf[start : start + a.size] = a.reshape(-1)
+        view = buf.view(np.uint8)
+        for a, start in zip(cells, boffsets[:-1], strict=True):
+            view[start : start + a.size] = a.reshape(-1)
         self._buf = buf
         # Views into the buffer: the kernel updates state and reads noise in place.
         self._params = buf[:N_PARAMS]
