@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from toponav.errors import InvalidParameterError, StartPoseError
 from toponav.frame import GridFrame
@@ -13,6 +14,7 @@ from toponav.world.reachability import (
     body_footprint,
     body_overlaps_occupied,
     configuration_free,
+    dilate,
     reachable_free_mask,
     sample_start_pose,
     validate_start,
@@ -122,3 +124,13 @@ def test_bad_radius_is_rejected():
         reachable_free_mask(_world(_box(30, 30)), (0.15, 0.15), -1.0)
     with pytest.raises(InvalidParameterError):
         configuration_free(np.zeros((4, 4), bool), float("nan"))
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.4, 1.0, 2.85, 3.5, 6.2])
+def test_dilate_is_scipys_binary_dilation_by_the_footprint(radius):
+    rng = np.random.default_rng(int(radius * 10))
+    footprint = body_footprint(radius)
+    for shape, share in (((30, 41), 0.02), ((7, 3), 0.3), ((1, 12), 0.5), ((50, 50), 0.0)):
+        mask = rng.random(shape) < share
+        expected = ndimage.binary_dilation(mask, structure=footprint)
+        np.testing.assert_array_equal(dilate(mask, footprint), expected)

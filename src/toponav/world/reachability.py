@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from scipy import ndimage
 
@@ -78,8 +79,67 @@ def configuration_free(occupied: NDArray[np.bool_], body_radius_cells: float) ->
     pad = footprint.shape[0] // 2
     # Outside the raster is a wall: pad before dilating so the body cannot leave the map.
     padded = np.pad(occupied, pad, mode="constant", constant_values=True)
-    blocked = ndimage.binary_dilation(padded, structure=footprint)
+    blocked = dilate(padded, footprint)
     return ~blocked[pad:-pad, pad:-pad] if pad else ~blocked
+
+
+def dilate(mask: NDArray[np.bool_], footprint: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Binary dilation of ``mask`` by a body footprint (outside the raster counts as free).
+
+    The same cells as ``scipy.ndimage.binary_dilation(mask, structure=footprint)`` for the
+    centred, point-symmetric footprints of :func:`body_footprint`, whose rows are intervals:
+    a cell is set when any cell of one of those row intervals around it is, which a running
+    count along each row answers in one subtraction per footprint row.
+
+    Parameters
+    ----------
+    mask : ndarray of bool, shape (rows, cols)
+    footprint : ndarray of bool, shape (2k + 1, 2k + 1)
+        Point-symmetric, every non-empty row one interval.
+
+    Returns
+    -------
+    ndarray of bool, shape (rows, cols)
+    """
+    footprint = np.asarray(footprint, dtype=bool)
+    k = footprint.shape[0] // 2
+    spans = np.tile(np.array([1, 0], np.int64), (footprint.shape[0], 1))  # empty: a > b
+    for i, line in enumerate(footprint):
+        (cols,) = np.nonzero(line)
+        if cols.size:
+            spans[i] = cols[0] - k, cols[-1] - k
+            if cols[-1] - cols[0] + 1 != cols.size:
+                raise InvalidParameterError("footprint rows must be intervals")
+    if footprint.shape != (2 * k + 1, 2 * k + 1) or not (footprint == footprint[::-1, ::-1]).all():
+        raise InvalidParameterError("footprint must be square, odd and point-symmetric")
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    out = np.empty_like(mask)
+    _dilate_kernel(mask, spans, out)
+    return out
+
+
+@njit(cache=True)
+def _dilate_kernel(mask, spans, out):
+    """``out[r, c]``: any ``mask[r + i - k, c + a .. c + b]`` for row ``i``'s span ``(a, b)``."""
+    rows, cols = mask.shape
+    k = spans.shape[0] // 2
+    counts = np.zeros((rows, cols + 1), np.int32)  # counts[r, c]: set cells of row r left of c
+    for r in range(rows):
+        for c in range(cols):
+            counts[r, c + 1] = counts[r, c] + mask[r, c]
+    for r in range(rows):
+        for c in range(cols):
+            hit = False
+            for i in range(spans.shape[0]):
+                rr = r + i - k
+                if spans[i, 0] > spans[i, 1] or rr < 0 or rr >= rows:
+                    continue
+                lo = min(max(c + spans[i, 0], 0), cols)
+                hi = min(max(c + spans[i, 1] + 1, 0), cols)
+                if counts[rr, hi] > counts[rr, lo]:
+                    hit = True
+                    break
+            out[r, c] = hit
 
 
 def _radius_cells(world: World, body_radius_m: float) -> float:
@@ -170,7 +230,7 @@ def reachable_free_mask(
     row, col = _start_cell(world, start_xy, config, body_radius_m)
     labels, _ = ndimage.label(config, structure=_FOUR_CONNECTED)
     component = labels == labels[row, col]
-    touched = ndimage.binary_dilation(component, structure=body_footprint(radius))
+    touched = dilate(component, body_footprint(radius))
     return touched & world.free
 
 
