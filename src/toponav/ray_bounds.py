@@ -299,10 +299,11 @@ def _fill_plan(reach_cells: float) -> tuple[NDArray, ...]:
         closer = (j >= 0) & ((dv + tv) ** 2 + (du + tu) ** 2 < dv**2 + du**2)
         better = lines[np.where(closer, j, 0)[pair_i], pair_b] <= pair_q
         dominated |= np.where(closer[pair_i] & better, 1 << t, 0)
-    # Pairs come grouped by offset (every offset has a bin): reduce each group.
-    covered = (dominated[:, None] & np.arange(256)[None, :]) != 0
+    # Pairs come grouped by offset (every offset has a bin): reduce each group (as bytes,
+    # the masks along the rows: a megabyte, not eight).
+    covered = (np.arange(256, dtype=np.uint8)[:, None] & dominated.astype(np.uint8)) != 0
     starts = np.flatnonzero(np.r_[True, pair_i[1:] != pair_i[:-1]])
-    skip = np.ascontiguousarray(np.logical_and.reduceat(covered, starts, axis=0).T)
+    skip = np.minimum.reduceat(covered.view(np.uint8), starts, axis=1).view(bool)
     counts = (~skip).sum(axis=1)
     active = np.zeros((256, n), np.int32)
     for m in range(256):
