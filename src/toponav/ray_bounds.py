@@ -377,6 +377,8 @@ def _fill_tables(big, pad, front_masks, plan, out, echo):  # noqa: PLR0917
     npass = np.empty(FREE_BINS, np.uint8)
     flat = big.reshape(-1)
     stride = big.shape[1]
+    dflat = dv_t * stride + du_t  # the offsets in the flat padded raster and in the tables
+    dcell = dv_t * cols + du_t
     for r in range(pad - 1, pad + rows + 1):
         for c in range(pad - 1, pad + cols + 1):
             if not exposed[r, c]:
@@ -397,14 +399,15 @@ def _fill_tables(big, pad, front_masks, plan, out, echo):  # noqa: PLR0917
                     npass[b] = 0 if (p >> np.uint64(b)) & np.uint64(1) else 255
             listed = nb_echo if with_echo else nb_out  # nb_echo <= nb_out: a superset
             here = r * stride + c
+            base = (r - pad) * cols + (c - pad)
+            act = active[listed]
+            skip_out = skip[nb_out]
             for k in range(counts[listed]):
-                i = active[listed, k]
-                dv = dv_t[i]
-                du = du_t[i]
-                if flat[here - dv * stride - du]:
+                i = act[k]
+                if flat[here - dflat[i]]:
                     continue  # the free cell of this offset is blocked (or off the raster)
-                cell = (r - pad - dv) * cols + (c - pad - du)
-                if not skip[nb_out, i]:
+                cell = base - dcell[i]
+                if not skip_out[i]:
                     for b in range(FREE_BINS):
                         out[cell, b] = min(out[cell, b], lines[i, b])
                 if with_echo and (near[i] or (bin_mask[i] & p) != 0):
