@@ -219,6 +219,33 @@ def test_nearest_distance_equals_the_numpy_broadcast(seed):
 
 
 @settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from(["cells", "lattice", "ulps"]))
+def test_nearest_distance_keeps_the_least_hypot_on_near_ties(seed, kind):
+    # The kernel takes hypot only of the targets whose squared distance is near the least:
+    # on exact and few-ulp ties (cell centres, lattices, copies nudged by an ulp) the
+    # minimum must still be the broadcast's float.
+    rng = np.random.default_rng(seed)
+    if kind == "cells":
+        points = (rng.integers(0, 154, (25, 2)) + 0.5) * 0.005 - 0.1
+        targets = (rng.integers(0, 154, (int(rng.integers(1, 30)), 2)) + 0.5) * 0.005 - 0.1
+    elif kind == "lattice":
+        points = rng.integers(-4, 5, (25, 2)) * 0.01
+        targets = rng.integers(-4, 5, (int(rng.integers(1, 30)), 2)) * 0.01
+    else:
+        base = np.repeat(rng.normal(0.0, 1.0, (1, 2)), int(rng.integers(2, 20)), axis=0)
+        targets = base + rng.integers(-3, 4, base.shape) * np.spacing(base)
+        points = np.vstack([rng.normal(0.0, 1.0, (10, 2)), targets[:1]])
+    want = np.min(
+        np.hypot(
+            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
+        ),
+        axis=1,
+    )
+    got = pk.nearest_distance_kernel(points, targets)
+    assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=60, deadline=None)
 @given(st.integers(0, 10_000), st.sampled_from([0.0, 0.05, 0.3, 0.7]))
 def test_piece_labels_equal_the_raster_labels_at_the_cells(seed, density):
     from toponav.topology import components  # noqa: PLC0415

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import math
+import types
 from dataclasses import dataclass
 
 import networkx as nx
@@ -37,6 +38,7 @@ from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
+_NO_ATTRIBUTES = types.MappingProxyType({})
 
 
 @dataclass(frozen=True)
@@ -479,23 +481,28 @@ def plan_path(
     top = max(scores.values())
     super_adj: dict = {}
     adj[SUPER_GOAL] = super_adj
-    goal_xy = []
+    goal_flat: list = []  # x0, y0, x1, ...: one flat list converts faster than pairs
     for goal, count in scores.items():
         data = {"length_m": unknown_bonus_m * (1.0 - count / top)}
         adj[goal][SUPER_GOAL] = data
         super_adj[goal] = data
         a = node_attr.get(goal)
-        goal_xy.append(xy_of[goal] if a is None else (a["x"], a["y"]))
+        goal_flat.extend(xy_of[goal] if a is None else (a["x"], a["y"]))
     search = nx.Graph()
-    search._node = {n: {} for n in adj}
+    # A* reads the nodes only to test membership: one shared, read-only empty attribute
+    # mapping per node instead of a new dict each.
+    search._node = dict.fromkeys(adj, _NO_ATTRIBUTES)
     search._adj = adj
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
     # true remaining cost is at least |node - g| >= this minimum (admissible). All at once,
     # for the graph's nodes, then the robot and the targets (``adj``'s order).
     pts = np.empty((len(ids) + 1 + len(extra_goals), 2))
     pts[: len(ids)] = node_xy
-    pts[len(ids) :] = [xy_of[ROBOT], *(xy_of[t] for t in extra_goals)]
-    near = pk.nearest_distance_kernel(pts, np.array(goal_xy, dtype=float))
+    tail = [start_xy_m[0], start_xy_m[1]]
+    for t in extra_goals:
+        tail.extend(xy_of[t])
+    pts[len(ids) :] = np.array(tail, dtype=float).reshape(-1, 2)
+    near = pk.nearest_distance_kernel(pts, np.array(goal_flat, dtype=float).reshape(-1, 2))
     heuristic = dict(zip([*ids, ROBOT, *extra_goals], near.tolist(), strict=True))
     heuristic[SUPER_GOAL] = 0.0
     try:

@@ -596,16 +596,34 @@ def nearest_distance_kernel(points, targets):  # pragma: no cover
     ``np.hypot`` of the coordinate differences (target minus point), the minimum over the
     targets: the floats of the numpy broadcast it replaced (the same libm ``hypot``; a
     minimum does not depend on the order). ``targets`` must not be empty.
+
+    ``hypot`` (a libm call) is taken only of the targets whose squared distance (a cheap
+    loop that vectorises) is within a relative ``1e-9`` of the least: both are within an
+    ulp or so of the true values, so the target of the least ``hypot`` is among them and
+    the minimum is the same float.
     """
     n = points.shape[0]
+    m = targets.shape[0]
+    tx = targets[:, 0].copy()
+    ty = targets[:, 1].copy()
+    d2 = np.empty(m)
     out = np.empty(n)
     for i in range(n):
         px = points[i, 0]
         py = points[i, 1]
-        best = np.hypot(targets[0, 0] - px, targets[0, 1] - py)
-        for j in range(1, targets.shape[0]):
-            d = np.hypot(targets[j, 0] - px, targets[j, 1] - py)
-            best = min(best, d)
+        for j in range(m):
+            dx = tx[j] - px
+            dy = ty[j] - py
+            d2[j] = dx * dx + dy * dy
+        least = d2[0]
+        for j in range(1, m):
+            least = min(least, d2[j])
+        # The absolute term keeps the bound when a tiny square underflows to zero.
+        limit = least * (1.0 + 1e-9) + 1e-300
+        best = np.inf
+        for j in range(m):
+            if d2[j] <= limit:
+                best = min(best, np.hypot(tx[j] - px, ty[j] - py))
         out[i] = best
     return out
 
