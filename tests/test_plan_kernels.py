@@ -103,11 +103,12 @@ def test_grid_join_reaches_the_nearest_node_around_a_wall():
 
     config = np.ones((12, 14), dtype=bool)
     config[2:11, 6] = False  # a wall with a gap at the top
-    node_at = np.zeros(config.shape, dtype=np.int64)
-    node_at[10, 10] = 1  # behind the wall
-    node_at[0, 0] = 2  # in straight sight but farther along the grid
-    found, corners = pk.grid_join_kernel(config, node_at, 10, 4)
-    assert found == 0  # node index 0 (node_at - 1)
+    # Node 0 behind the wall, node 1 in straight sight but farther along the grid, node 2
+    # off the raster, node 3 on the wall.
+    node_r = np.array([10, 0, -1, 5], dtype=np.int64)
+    node_c = np.array([10, 0, 3, 6], dtype=np.int64)
+    found, corners = pk.grid_join_kernel(config, node_r, node_c, 10, 4)
+    assert found == 0
     assert tuple(corners[0]) == (10, 4)
     assert tuple(corners[-1]) == (10, 10)
     blocked = ~config
@@ -129,6 +130,23 @@ def test_grid_join_reaches_the_nearest_node_around_a_wall():
     pulled = sum(math.dist(a, b) for a, b in itertools.pairwise(corners.tolist()))
     assert pulled <= grid_len + 1e-9
     assert pulled > 6.0  # it had to go round the wall
+
+
+def test_grid_join_takes_the_first_node_of_a_cell_and_skips_nodes_off_config():
+    config = np.ones((6, 8), dtype=bool)
+    config[:, 4] = False  # a wall cutting the raster in two
+    # Nodes 1 and 2 share the nearest cell: the first of them counts.
+    found, corners = pk.grid_join_kernel(
+        config, np.array([5, 2, 2, 0]), np.array([0, 3, 3, 7]), 2, 1
+    )
+    assert found == 1
+    assert tuple(corners[-1]) == (2, 3)
+    # Only nodes on the wall, off the raster or beyond the wall: none is reached.
+    found, corners = pk.grid_join_kernel(config, np.array([1, -1, 3]), np.array([4, 2, 6]), 2, 1)
+    assert found == -1
+    assert corners.shape == (0, 2)
+    found, _ = pk.grid_join_kernel(config, np.array([1, -1]), np.array([4, 2]), 2, 1)
+    assert found == -1  # no node on configuration space at all
 
 
 @settings(max_examples=40, deadline=None)

@@ -325,16 +325,11 @@ def join_by_grid_path(
     if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
         return None
     nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
-    ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
-    ok[ok] = config_free[nr[ok], nc[ok]]
-    if not ok.any():
-        return None
-    # node_at[r, c]: 1 + the index of the first node on that cell, 0 for none.
-    node_at = np.zeros(frame.shape, dtype=np.int64)
-    for i in np.flatnonzero(ok)[::-1].tolist():
-        node_at[nr[i], nc[i]] = i + 1
     config = np.ascontiguousarray(config_free, dtype=np.bool_)
-    found, corners = pk.grid_join_kernel(config, node_at, r0, c0)
+    # The kernel skips the node cells off the raster or off configuration space.
+    found, corners = pk.grid_join_kernel(
+        config, np.asarray(nr, dtype=np.int64), np.asarray(nc, dtype=np.int64), r0, c0
+    )
     if found < 0:
         return None
     xs, ys = frame.cell_to_world(corners[:, 0], corners[:, 1])  # all corners at once

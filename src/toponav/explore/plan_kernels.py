@@ -233,17 +233,29 @@ def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noq
 def summed_area_table(mask):  # pragma: no cover
     """``table[r, c]`` = number of ``mask`` cells above row ``r`` and left of column ``c``.
 
-    Shape ``(rows + 1, cols + 1)``, int64; the cells of ``[top, bottom) x [left, right)``
-    number ``table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]``.
+    Shape ``(rows + 1, cols + 1)``, int32 (half the cache lines of int64; a raster of fewer
+    than 2**31 cells); the cells of ``[top, bottom) x [left, right)`` number
+    ``table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]``.
+    Each row is its running count plus the row above, on flat slices: plain loops whose
+    indices need no negative-index checks (the second one vectorises).
     """
     rows, cols = mask.shape
-    table = np.zeros((rows + 1, cols + 1), np.int64)
+    w = cols + 1
+    table = np.empty((rows + 1) * w, np.int32)
+    table[:w] = 0
+    m = mask.ravel().view(np.uint8)
     for r in range(rows):
-        run = 0
+        above = table[r * w : r * w + w]
+        here = table[r * w + w : r * w + 2 * w]
+        line = m[r * cols : r * cols + cols]
+        run = np.int32(0)
+        here[0] = 0
         for c in range(cols):
-            run += mask[r, c]
-            table[r + 1, c + 1] = table[r, c + 1] + run
-    return table
+            run += line[c]
+            here[c + 1] = run
+        for c in range(w):
+            here[c] += above[c]
+    return table.reshape((rows + 1, w))
 
 
 @njit(cache=True)
@@ -418,16 +430,30 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
 
 
 @njit(cache=True)
-def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
+def grid_join_kernel(config, node_r, node_c, r0, c0):  # pragma: no cover
     """Shortest 8-connected path in ``config`` from ``(r0, c0)`` to the nearest node cell.
 
-    Dijkstra (steps of 1 and sqrt 2 cells, ties to the smaller flat index) stops at the
-    first cell with ``node_at > 0``; the cell path is then pulled taut: from each corner, the
-    farthest later path cell in straight sight (exact traversal of ``~config``) is the next.
-    Returns ``(node index or -1, corners (K, 2) [row, col] from the point to the node)``.
+    ``node_r``, ``node_c``: the nodes' cells; those outside the raster or off ``config`` are
+    skipped, and of several nodes on one cell the first counts. Dijkstra (steps of 1 and
+    sqrt 2 cells, ties to the smaller flat index) stops at the first node cell it settles;
+    the cell path is then pulled taut: from each corner, the farthest later path cell in
+    straight sight (exact traversal of ``~config``) is the next. Returns ``(node index or
+    -1, corners (K, 2) [row, col] from the point to the node)``.
     """
     rows, cols = config.shape
     n = rows * cols
+    # node_at[r, c]: 1 + the index of the first node on that cell, 0 for none (the last
+    # written wins: the nodes from the last one down).
+    node_at = np.zeros((rows, cols), np.int32)
+    any_node = False
+    for i in range(node_r.shape[0] - 1, -1, -1):
+        r = node_r[i]
+        c = node_c[i]
+        if 0 <= r < rows and 0 <= c < cols and config[r, c]:
+            node_at[r, c] = i + 1
+            any_node = True
+    if not any_node:
+        return -1, np.zeros((0, 2), np.int64)
     dist = np.full(n, np.inf)
     prev = np.full(n, -1, np.int64)
     done = np.zeros(n, np.bool_)
@@ -640,8 +666,9 @@ def piece_labels_kernel(rows, cols, cells):  # pragma: no cover
     the cost follows the cells, not the raster (a few hundred frontier cells of ~24 000).
     """
     m = cells.shape[0]
-    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask.
-    at = np.zeros(rows * cols, np.int64)
+    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask (int32: half
+    # the raster-sized zeroing of int64, for a raster of fewer than 2**31 cells).
+    at = np.zeros(rows * cols, np.int32)
     for j in range(m):
         at[cells[j]] = j + 1
     labels = np.zeros(m, np.int32)
