@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import networkx as nx
@@ -286,3 +287,20 @@ def test_node_arrays_follow_the_graph_order():
     ids, xy = gn.node_arrays(nx.Graph())
     assert ids == []
     assert xy.shape == (0, 2)
+
+
+def test_join_by_grid_path_goes_round_a_wall_with_or_without_node_cells():
+    config = np.ones(FRAME.shape, dtype=bool)
+    config[8:20, 15] = False  # a wall from the bottom edge, open at the top
+    ids = ["behind", "off", "far"]
+    xy = np.array([[1.85, 0.55], [-1.0, 0.5], [0.05, 1.95]])  # "off": outside the raster
+    cells = FRAME.world_to_cell(xy[:, 0], xy[:, 1])
+    target = (1.25, 0.55)
+    got = gn.join_by_grid_path(target, ids, xy, config, FRAME)
+    assert got == gn.join_by_grid_path(target, ids, xy, config, FRAME, node_cells=cells)
+    node, length_m, via = got
+    assert node == "behind"  # nearer along the grid than "far" (straight sight but farther)
+    pts = [xy[0].tolist(), *via, list(target)]
+    assert length_m == pytest.approx(sum(itertools.starmap(math.dist, itertools.pairwise(pts))))
+    assert length_m > 1.0  # round the top of the wall, not the 0.6 m through it
+    assert gn.join_by_grid_path((1.55, 0.55), ids, xy, config, FRAME) is None  # on the wall

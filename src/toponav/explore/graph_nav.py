@@ -303,6 +303,8 @@ def join_by_grid_path(
     node_xy_m: NDArray[np.float64],
     config_free: NDArray[np.bool_],
     frame: GridFrame,
+    *,
+    node_cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> tuple[object, float, tuple[tuple[float, float], ...]] | None:
     """Join a point to the graph through configuration space when no straight line is clear.
 
@@ -312,6 +314,7 @@ def join_by_grid_path(
     :func:`toponav.explore.plan_kernels.grid_join_kernel`) through configuration space
     reaches the nearest node; it is shortened to straight segments that stay in
     configuration space ("string pulling", each segment checked by exact traversal).
+    ``node_cells``: ``frame.world_to_cell`` of ``node_xy_m`` when the caller has it.
 
     Returns
     -------
@@ -324,7 +327,9 @@ def join_by_grid_path(
     r0, c0 = math.floor(v0), math.floor(u0)
     if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
         return None
-    nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
+    if node_cells is None:
+        node_cells = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
+    nr, nc = node_cells
     config = np.ascontiguousarray(config_free, dtype=np.bool_)
     # The kernel skips the node cells off the raster or off configuration space.
     found, corners = pk.grid_join_kernel(

@@ -279,7 +279,13 @@ class FrontierPlanning:
             # a frontier seen through a door is often a small island of known free space
             # inside the unexplored room, which no path reaches (the "complete" of office
             # seed 9 at coverage 0.88), while a reachable cell in front of the door would do.
-            config = _reachable_part(config, graph, links, robot_xy, frame)
+            # The seeds: the robot's cell and its linked nodes' cells (``node_cells``).
+            at = [ids.index(node) for node, _dist in links]
+            config = _reachable_part(
+                config,
+                np.concatenate(([r], node_cells[0][at])),
+                np.concatenate(([c], node_cells[1][at])),
+            )
         # The goals' cells, from the node cells (goals keep the node order).
         is_goal = [k for k, n in enumerate(ids) if n in goals]
         goal_r, goal_c = node_cells[0][is_goal], node_cells[1][is_goal]
@@ -320,7 +326,7 @@ class FrontierPlanning:
             elif grid_joins < 3:
                 # Behind a door the pruned graph does not reach: join through C-space.
                 grid_joins += 1
-                joined = gn.join_by_grid_path(txy, ids, xy, config, frame)
+                joined = gn.join_by_grid_path(txy, ids, xy, config, frame, node_cells=node_cells)
                 if joined is not None:
                     extra[("target", k)] = (txy, count, [joined])
         self._events["fallback_goals"] += len(extra)
@@ -341,13 +347,16 @@ class FrontierPlanning:
         return path
 
 
-def _reachable_part(config, graph, links, robot_xy, frame):
-    """The 8-connected components of ``config`` holding the robot or a node it joins."""
-    nodes = graph.nodes
-    xs = np.array([robot_xy[0]] + [nodes[node]["x"] for node, _dist in links], dtype=float)
-    ys = np.array([robot_xy[1]] + [nodes[node]["y"] for node, _dist in links], dtype=float)
-    r, c = frame.world_to_cell(xs, ys)
-    part, found = pk.reachable_kernel(np.ascontiguousarray(config, dtype=np.bool_), r, c)
+def _reachable_part(config, seed_r, seed_c):
+    """The 8-connected components of ``config`` holding a seed cell (the robot, its joins).
+
+    ``config`` itself when no seed lies on it.
+    """
+    part, found = pk.reachable_kernel(
+        np.ascontiguousarray(config, dtype=np.bool_),
+        np.asarray(seed_r, dtype=np.int64),
+        np.asarray(seed_c, dtype=np.int64),
+    )
     return part if found else config
 
 
