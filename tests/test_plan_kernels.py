@@ -364,3 +364,13 @@ def test_join_candidates_try_the_nearest_nodes_in_order(seed, max_candidates, ma
         max_links=1,
     )
     assert first == want[:1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(0, 70), st.sampled_from([0.0, 0.02, 0.3, 1.0]))
+def test_flat_cells_equal_flatnonzero(seed, n, density):
+    # Lengths that are not multiples of the 8-cell words, empty and full rasters included.
+    flat = np.random.default_rng(seed).random(n) < density
+    got = pk.flat_cells(flat)
+    assert got.dtype == np.int64
+    assert np.array_equal(got, np.flatnonzero(flat))

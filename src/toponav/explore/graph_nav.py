@@ -197,11 +197,8 @@ def count_in_discs(
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1]) if cells is None else cells
-    rows, cols = mask.shape
     return pk.count_in_discs_kernel(
-        np.flatnonzero(mask),
-        rows,
-        cols,
+        np.ascontiguousarray(mask, dtype=np.bool_),
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
         disc_rows(radius_m / frame.resolution_m),

@@ -34,6 +34,7 @@ __all__ = [
     "count_in_discs_kernel",
     "fallback_kernel",
     "fallback_pick_kernel",
+    "flat_cells",
     "frontier_mask_kernel",
     "grid_join_kernel",
     "join_kernel",
@@ -259,16 +260,41 @@ def summed_area_table(mask):  # pragma: no cover
 
 
 @njit(cache=True)
-def count_in_discs_kernel(cells, rows, cols, r0, c0, half):  # noqa: PLR0917  # pragma: no cover
-    """Cells of a ``(rows, cols)`` mask in the disc around each point ``(r0[i], c0[i])``.
+def flat_cells(flat):  # pragma: no cover
+    """The indices of the set cells of a flat boolean raster, in order (``np.flatnonzero``).
 
-    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
+    Eight cells (one 64-bit word) at a time: most words of a frontier raster are empty.
+    """
+    n = flat.shape[0]
+    cells = np.empty(n, np.int64)
+    count = 0
+    whole = n - n % 8
+    words = flat[:whole].view(np.uint64)
+    for w in range(words.shape[0]):
+        if words[w] != 0:
+            for i in range(8 * w, 8 * w + 8):
+                if flat[i]:
+                    cells[count] = i
+                    count += 1
+    for i in range(whole, n):
+        if flat[i]:
+            cells[count] = i
+            count += 1
+    return cells[:count]
+
+
+@njit(cache=True)
+def count_in_discs_kernel(mask, r0, c0, half):  # pragma: no cover
+    """Cells of ``mask`` in the disc around each point ``(r0[i], c0[i])``.
+
     ``half``: the disc's rows, ``dr = -k .. k`` (``k = len(half) // 2``), each the centred
     run of columns ``-half[dr + k] .. half[dr + k]`` (a disc's rows are such runs). The
     cells are bucketed by row once; each disc row then counts its run of columns by two
     binary searches in its raster row's sorted columns, so the cost follows the cells and
     the disc's height, not the disc's area or the raster.
     """
+    rows, cols = mask.shape
+    cells = flat_cells(mask.ravel())
     n_cells = cells.shape[0]
     start = np.zeros(rows + 1, np.int64)  # the cells of row r: start[r] .. start[r + 1]
     col = np.empty(n_cells, np.int64)
@@ -380,22 +406,8 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
             mr[c] = ur[c] & ~gr[c] & (wu[c] | wc[c] | wd[c])
     if min_piece <= 1:
         return mask.reshape((rows, cols))
-    # The frontier cells in raster order, 8 cells (one 64-bit word) at a time: most words
-    # are empty.
-    cells = np.empty(n, np.int64)
-    count = 0
-    whole = n - n % 8
-    words = mask[:whole].view(np.uint64)
-    for w in range(words.shape[0]):
-        if words[w] != 0:
-            for i in range(8 * w, 8 * w + 8):
-                if mask[i]:
-                    cells[count] = i
-                    count += 1
-    for i in range(whole, n):
-        if mask[i]:
-            cells[count] = i
-            count += 1
+    cells = flat_cells(mask)  # the frontier cells in raster order
+    count = cells.shape[0]
     seen = np.zeros(n, np.bool_)
     stack_r = np.empty(count, np.int64)
     stack_c = np.empty(count, np.int64)
