@@ -6,7 +6,8 @@ overheads dominate:
 
 - :func:`config_free_fast`: configuration space (the body footprint's dilation),
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
-- :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
+- :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes; the
+  cells of a raster by :func:`flat_cells`, also used by :func:`frontier_mask_kernel`),
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
 - :func:`fallback_kernel`: fallback goals (frontier pieces by :func:`piece_labels_kernel`,
   nearest C-space cell of each frontier cell by :func:`nearest_cell_kernel`, sight checks
@@ -717,64 +718,75 @@ def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
     """The 8-connected components of ``mask`` that hold any of the seed cells.
 
     Seeds outside the raster or off ``mask`` are skipped. Returns ``(part, found)``:
-    ``found`` is whether any seed lay on ``mask``. A scanline flood fill (each run of cells
-    is filled whole, then the rows above and below are scanned one column past its ends
-    for new runs): the cells of ``labels == k`` for the seeds' labels ``k`` of
+    ``found`` is whether any seed lay on ``mask``. A scanline flood fill over runs: a run
+    of cells is filled whole as soon as it is found and pushed once, and each popped run
+    scans the rows above and below one column past its ends for new runs, diagonal
+    neighbours included: the cells of ``labels == k`` for the seeds' labels ``k`` of
     :func:`toponav.topology.components.label_kernel`, without labelling the whole raster.
     """
     rows, cols = mask.shape
+    n = rows * cols
     # 0 off the mask, 1 on it and not reached yet, 2 reached: one read per test.
-    state = mask.view(np.uint8).copy()
+    state = mask.view(np.uint8).ravel().copy()
     found = False
-    # A cell is pushed at most once per filled run of the rows above and below whose window
-    # holds it: at most twice from each (the windows of a row's runs overlap by one column).
-    stack_r = np.empty(4 * rows * cols + 1, np.int64)
-    stack_c = np.empty(4 * rows * cols + 1, np.int64)
+    # The filled runs still to scan from (row, first and last column): each is pushed
+    # once, and there are no more runs than cells.
+    run_r = np.empty(n + 1, np.int64)
+    run_lo = np.empty(n + 1, np.int64)
+    run_hi = np.empty(n + 1, np.int64)
     for s in range(seed_r.shape[0]):
         r = seed_r[s]
         c = seed_c[s]
-        if r < 0 or r >= rows or c < 0 or c >= cols or state[r, c] == 0:
+        if r < 0 or r >= rows or c < 0 or c >= cols or state[r * cols + c] == 0:
             continue
         found = True
-        stack_r[0] = r
-        stack_c[0] = c
+        base = r * cols
+        if state[base + c] == 2:
+            continue  # in the component of an earlier seed
+        lo = c
+        while lo > 0 and state[base + lo - 1] == 1:
+            lo -= 1
+        hi = c
+        while hi < cols - 1 and state[base + hi + 1] == 1:
+            hi += 1
+        for j in range(base + lo, base + hi + 1):
+            state[j] = 2
+        run_r[0] = r
+        run_lo[0] = lo
+        run_hi[0] = hi
         top = 1
         while top > 0:
             top -= 1
-            r = stack_r[top]
-            c = stack_c[top]
-            line = state[r]
-            if line[c] != 1:
-                continue
-            lo = c
-            while lo > 0 and line[lo - 1] == 1:
-                lo -= 1
-            hi = c
-            while hi < cols - 1 and line[hi + 1] == 1:
-                hi += 1
-            for j in range(lo, hi + 1):
-                line[j] = 2
-            # New runs in the rows above and below, diagonal neighbours included.
+            r = run_r[top]
+            lo = run_lo[top]
+            hi = run_hi[top]
             for a in (r - 1, r + 1):
                 if a < 0 or a >= rows:
                     continue
-                near = state[a]
+                nb = a * cols
                 j = max(lo - 1, 0)
                 end = min(hi + 1, cols - 1)
                 while j <= end:
-                    if near[j] == 1:
-                        stack_r[top] = a
-                        stack_c[top] = j
-                        top += 1
-                        while j <= end and near[j] == 1:
-                            j += 1
-                    else:
+                    if state[nb + j] != 1:
                         j += 1
-    part = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        for c in range(cols):
-            part[r, c] = state[r, c] == 2
-    return part, found
+                        continue
+                    left = j
+                    while left > 0 and state[nb + left - 1] == 1:
+                        left -= 1
+                    right = j
+                    while right < cols - 1 and state[nb + right + 1] == 1:
+                        right += 1
+                    for k in range(nb + left, nb + right + 1):
+                        state[k] = 2
+                    run_r[top] = a
+                    run_lo[top] = left
+                    run_hi[top] = right
+                    top += 1
+                    j = right + 2  # the cell after the run is not on the mask or reached
+    part = np.empty(n, np.bool_)
+    for i in range(n):
+        part[i] = state[i] == 2
+    return part.reshape((rows, cols)), found
 
 
 @njit(cache=True)
