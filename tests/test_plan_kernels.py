@@ -374,3 +374,22 @@ def test_flat_cells_equal_flatnonzero(seed, n, density):
     got = pk.flat_cells(flat)
     assert got.dtype == np.int64
     assert np.array_equal(got, np.flatnonzero(flat))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(0, 8), st.sampled_from([0.0, 0.1, 0.3]))
+def test_shortcut_kernel_keeps_the_farthest_point_in_sight(seed, n, density):
+    # The reference: greedy string pulling point by point with segment_is_clear.
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((15, 18)) < density
+    us = rng.uniform(-1.0, 19.0, n)  # some points off the raster
+    vs = rng.uniform(-1.0, 16.0, n)
+    want = []
+    i = 0
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not segment_is_clear(blocked, us[i], vs[i], us[j], vs[j]):
+            j -= 1
+        want.append(j)
+        i = j
+    assert pk.shortcut_kernel(blocked, us, vs).tolist() == want

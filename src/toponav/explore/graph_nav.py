@@ -34,7 +34,6 @@ from numpy.typing import NDArray
 
 from toponav.explore import plan_kernels as pk
 from toponav.frame import GridFrame
-from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
@@ -543,16 +542,9 @@ def shortcut_path(
     pts = [start_xy_m, *path.waypoints_xy_m]
     pts_xy = np.array(pts, dtype=float)
     us, vs = frame.world_to_image(pts_xy[:, 0], pts_xy[:, 1])  # all points in one conversion
-    uv = list(zip(us.tolist(), vs.tolist(), strict=True))
-    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    kept = []
-    i = 0
-    while i < len(pts) - 1:
-        j = len(pts) - 1
-        while j > i + 1 and not segment_is_clear_kernel(blocked, *uv[i], *uv[j]):
-            j -= 1
-        kept.append(pts[j])
-        i = j
+    # The greedy loop and its sight checks in one numba call.
+    picked = pk.shortcut_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), us, vs)
+    kept = [pts[j] for j in picked.tolist()]
     return PlannedPath(
         waypoints_xy_m=tuple(kept),
         nodes=path.nodes,

@@ -15,7 +15,8 @@ overheads dominate:
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
 - :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
 - :func:`reachable_kernel`: the part of C-space the robot's joins reach,
-- :func:`join_kernel`: the straight joins of a point to its nearest nodes.
+- :func:`join_kernel`: the straight joins of a point to its nearest nodes,
+- :func:`shortcut_kernel`: the waypoints a planned path keeps after string pulling.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ __all__ = [
     "nearest_distance_kernel",
     "piece_labels_kernel",
     "reachable_kernel",
+    "shortcut_kernel",
 ]
 
 
@@ -848,6 +850,29 @@ def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries)
             order[a:b] = group[np.argsort(dist[group], kind="mergesort")]
     picked = fallback_pick_kernel(cell_r, cell_c, lab, order, tr, tc, blocked, tries)
     return picked, sizes
+
+
+@njit(cache=True)
+def shortcut_kernel(blocked, us, vs):  # pragma: no cover
+    """The points kept by greedy string pulling (:func:`toponav.explore.graph_nav.shortcut_path`).
+
+    ``us``, ``vs``: image coordinates of the robot (index 0) and then of the waypoints. From
+    the robot, then from each kept point, the farthest later point in straight sight (the
+    segment crosses no ``blocked`` cell, :func:`toponav.raycast.segment_is_clear`) is the
+    next; the adjacent point is kept when none farther is. Returns the kept indices.
+    """
+    n = us.shape[0]
+    kept = np.empty(max(n - 1, 0), np.int64)
+    m = 0
+    i = 0
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not segment_is_clear(blocked, us[i], vs[i], us[j], vs[j]):
+            j -= 1
+        kept[m] = j
+        m += 1
+        i = j
+    return kept[:m]
 
 
 @njit(cache=True)
