@@ -103,11 +103,12 @@ def test_grid_join_reaches_the_nearest_node_around_a_wall():
 
     config = np.ones((12, 14), dtype=bool)
     config[2:11, 6] = False  # a wall with a gap at the top
-    node_at = np.zeros(config.shape, dtype=np.int64)
-    node_at[10, 10] = 1  # behind the wall
-    node_at[0, 0] = 2  # in straight sight but farther along the grid
-    found, corners = pk.grid_join_kernel(config, node_at, 10, 4)
-    assert found == 0  # node index 0 (node_at - 1)
+    # Node 0 behind the wall, node 1 in straight sight but farther along the grid, node 2
+    # off the raster, node 3 on the wall.
+    node_r = np.array([10, 0, -1, 5], dtype=np.int64)
+    node_c = np.array([10, 0, 3, 6], dtype=np.int64)
+    found, corners = pk.grid_join_kernel(config, node_r, node_c, 10, 4)
+    assert found == 0
     assert tuple(corners[0]) == (10, 4)
     assert tuple(corners[-1]) == (10, 10)
     blocked = ~config
@@ -129,6 +130,23 @@ def test_grid_join_reaches_the_nearest_node_around_a_wall():
     pulled = sum(math.dist(a, b) for a, b in itertools.pairwise(corners.tolist()))
     assert pulled <= grid_len + 1e-9
     assert pulled > 6.0  # it had to go round the wall
+
+
+def test_grid_join_takes_the_first_node_of_a_cell_and_skips_nodes_off_config():
+    config = np.ones((6, 8), dtype=bool)
+    config[:, 4] = False  # a wall cutting the raster in two
+    # Nodes 1 and 2 share the nearest cell: the first of them counts.
+    found, corners = pk.grid_join_kernel(
+        config, np.array([5, 2, 2, 0]), np.array([0, 3, 3, 7]), 2, 1
+    )
+    assert found == 1
+    assert tuple(corners[-1]) == (2, 3)
+    # Only nodes on the wall, off the raster or beyond the wall: none is reached.
+    found, corners = pk.grid_join_kernel(config, np.array([1, -1, 3]), np.array([4, 2, 6]), 2, 1)
+    assert found == -1
+    assert corners.shape == (0, 2)
+    found, _ = pk.grid_join_kernel(config, np.array([1, -1]), np.array([4, 2]), 2, 1)
+    assert found == -1  # no node on configuration space at all
 
 
 @settings(max_examples=40, deadline=None)
@@ -208,6 +226,33 @@ def test_nearest_distance_equals_the_numpy_broadcast(seed):
     rng = np.random.default_rng(seed)
     points = rng.normal(0.0, 3.0, (int(rng.integers(0, 30)), 2))
     targets = rng.normal(0.0, 3.0, (int(rng.integers(1, 12)), 2))
+    want = np.min(
+        np.hypot(
+            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
+        ),
+        axis=1,
+    )
+    got = pk.nearest_distance_kernel(points, targets)
+    assert got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from(["cells", "lattice", "ulps"]))
+def test_nearest_distance_keeps_the_least_hypot_on_near_ties(seed, kind):
+    # The kernel takes hypot only of the targets whose squared distance is near the least:
+    # on exact and few-ulp ties (cell centres, lattices, copies nudged by an ulp) the
+    # minimum must still be the broadcast's float.
+    rng = np.random.default_rng(seed)
+    if kind == "cells":
+        points = (rng.integers(0, 154, (25, 2)) + 0.5) * 0.005 - 0.1
+        targets = (rng.integers(0, 154, (int(rng.integers(1, 30)), 2)) + 0.5) * 0.005 - 0.1
+    elif kind == "lattice":
+        points = rng.integers(-4, 5, (25, 2)) * 0.01
+        targets = rng.integers(-4, 5, (int(rng.integers(1, 30)), 2)) * 0.01
+    else:
+        base = np.repeat(rng.normal(0.0, 1.0, (1, 2)), int(rng.integers(2, 20)), axis=0)
+        targets = base + rng.integers(-3, 4, base.shape) * np.spacing(base)
+        points = np.vstack([rng.normal(0.0, 1.0, (10, 2)), targets[:1]])
     want = np.min(
         np.hypot(
             targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
@@ -319,3 +364,32 @@ def test_join_candidates_try_the_nearest_nodes_in_order(seed, max_candidates, ma
         max_links=1,
     )
     assert first == want[:1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(0, 70), st.sampled_from([0.0, 0.02, 0.3, 1.0]))
+def test_flat_cells_equal_flatnonzero(seed, n, density):
+    # Lengths that are not multiples of the 8-cell words, empty and full rasters included.
+    flat = np.random.default_rng(seed).random(n) < density
+    got = pk.flat_cells(flat)
+    assert got.dtype == np.int64
+    assert np.array_equal(got, np.flatnonzero(flat))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(0, 8), st.sampled_from([0.0, 0.1, 0.3]))
+def test_shortcut_kernel_keeps_the_farthest_point_in_sight(seed, n, density):
+    # The reference: greedy string pulling point by point with segment_is_clear.
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((15, 18)) < density
+    us = rng.uniform(-1.0, 19.0, n)  # some points off the raster
+    vs = rng.uniform(-1.0, 16.0, n)
+    want = []
+    i = 0
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not segment_is_clear(blocked, us[i], vs[i], us[j], vs[j]):
+            j -= 1
+        want.append(j)
+        i = j
+    assert pk.shortcut_kernel(blocked, us, vs).tolist() == want

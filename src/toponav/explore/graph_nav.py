@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import math
+import types
 from dataclasses import dataclass
 
 import networkx as nx
@@ -33,10 +34,10 @@ from numpy.typing import NDArray
 
 from toponav.explore import plan_kernels as pk
 from toponav.frame import GridFrame
-from toponav.raycast import segment_is_clear_kernel
 
 ROBOT = "__robot__"
 SUPER_GOAL = "__goal__"
+_NO_ATTRIBUTES = types.MappingProxyType({})
 
 
 @dataclass(frozen=True)
@@ -195,11 +196,8 @@ def count_in_discs(
     if len(xy_m) == 0:
         return np.zeros(0, dtype=np.int64)
     r0, c0 = frame.world_to_cell(xy_m[:, 0], xy_m[:, 1]) if cells is None else cells
-    rows, cols = mask.shape
     return pk.count_in_discs_kernel(
-        np.flatnonzero(mask),
-        rows,
-        cols,
+        np.ascontiguousarray(mask, dtype=np.bool_),
         np.asarray(r0, dtype=np.int64),
         np.asarray(c0, dtype=np.int64),
         disc_rows(radius_m / frame.resolution_m),
@@ -301,6 +299,8 @@ def join_by_grid_path(
     node_xy_m: NDArray[np.float64],
     config_free: NDArray[np.bool_],
     frame: GridFrame,
+    *,
+    node_cells: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
 ) -> tuple[object, float, tuple[tuple[float, float], ...]] | None:
     """Join a point to the graph through configuration space when no straight line is clear.
 
@@ -310,6 +310,7 @@ def join_by_grid_path(
     :func:`toponav.explore.plan_kernels.grid_join_kernel`) through configuration space
     reaches the nearest node; it is shortened to straight segments that stay in
     configuration space ("string pulling", each segment checked by exact traversal).
+    ``node_cells``: ``frame.world_to_cell`` of ``node_xy_m`` when the caller has it.
 
     Returns
     -------
@@ -322,17 +323,14 @@ def join_by_grid_path(
     r0, c0 = math.floor(v0), math.floor(u0)
     if not (0 <= r0 < rows and 0 <= c0 < cols and config_free[r0, c0]) or len(node_ids) == 0:
         return None
-    nr, nc = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
-    ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
-    ok[ok] = config_free[nr[ok], nc[ok]]
-    if not ok.any():
-        return None
-    # node_at[r, c]: 1 + the index of the first node on that cell, 0 for none.
-    node_at = np.zeros(frame.shape, dtype=np.int64)
-    for i in np.flatnonzero(ok)[::-1].tolist():
-        node_at[nr[i], nc[i]] = i + 1
+    if node_cells is None:
+        node_cells = frame.world_to_cell(node_xy_m[:, 0], node_xy_m[:, 1])
+    nr, nc = node_cells
     config = np.ascontiguousarray(config_free, dtype=np.bool_)
-    found, corners = pk.grid_join_kernel(config, node_at, r0, c0)
+    # The kernel skips the node cells off the raster or off configuration space.
+    found, corners = pk.grid_join_kernel(
+        config, np.asarray(nr, dtype=np.int64), np.asarray(nc, dtype=np.int64), r0, c0
+    )
     if found < 0:
         return None
     xs, ys = frame.cell_to_world(corners[:, 0], corners[:, 1])  # all corners at once
@@ -479,23 +477,28 @@ def plan_path(
     top = max(scores.values())
     super_adj: dict = {}
     adj[SUPER_GOAL] = super_adj
-    goal_xy = []
+    goal_flat: list = []  # x0, y0, x1, ...: one flat list converts faster than pairs
     for goal, count in scores.items():
         data = {"length_m": unknown_bonus_m * (1.0 - count / top)}
         adj[goal][SUPER_GOAL] = data
         super_adj[goal] = data
         a = node_attr.get(goal)
-        goal_xy.append(xy_of[goal] if a is None else (a["x"], a["y"]))
+        goal_flat.extend(xy_of[goal] if a is None else (a["x"], a["y"]))
     search = nx.Graph()
-    search._node = {n: {} for n in adj}
+    # A* reads the nodes only to test membership: one shared, read-only empty attribute
+    # mapping per node instead of a new dict each.
+    search._node = dict.fromkeys(adj, _NO_ATTRIBUTES)
     search._adj = adj
     # Euclidean distance to the nearest goal: the super goal lies behind some goal g, so the
     # true remaining cost is at least |node - g| >= this minimum (admissible). All at once,
     # for the graph's nodes, then the robot and the targets (``adj``'s order).
     pts = np.empty((len(ids) + 1 + len(extra_goals), 2))
     pts[: len(ids)] = node_xy
-    pts[len(ids) :] = [xy_of[ROBOT], *(xy_of[t] for t in extra_goals)]
-    near = pk.nearest_distance_kernel(pts, np.array(goal_xy, dtype=float))
+    tail = [start_xy_m[0], start_xy_m[1]]
+    for t in extra_goals:
+        tail.extend(xy_of[t])
+    pts[len(ids) :] = np.array(tail, dtype=float).reshape(-1, 2)
+    near = pk.nearest_distance_kernel(pts, np.array(goal_flat, dtype=float).reshape(-1, 2))
     heuristic = dict(zip([*ids, ROBOT, *extra_goals], near.tolist(), strict=True))
     heuristic[SUPER_GOAL] = 0.0
     try:
@@ -539,16 +542,9 @@ def shortcut_path(
     pts = [start_xy_m, *path.waypoints_xy_m]
     pts_xy = np.array(pts, dtype=float)
     us, vs = frame.world_to_image(pts_xy[:, 0], pts_xy[:, 1])  # all points in one conversion
-    uv = list(zip(us.tolist(), vs.tolist(), strict=True))
-    blocked = np.ascontiguousarray(blocked, dtype=np.bool_)
-    kept = []
-    i = 0
-    while i < len(pts) - 1:
-        j = len(pts) - 1
-        while j > i + 1 and not segment_is_clear_kernel(blocked, *uv[i], *uv[j]):
-            j -= 1
-        kept.append(pts[j])
-        i = j
+    # The greedy loop and its sight checks in one numba call.
+    picked = pk.shortcut_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), us, vs)
+    kept = [pts[j] for j in picked.tolist()]
     return PlannedPath(
         waypoints_xy_m=tuple(kept),
         nodes=path.nodes,

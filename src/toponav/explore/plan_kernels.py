@@ -6,7 +6,8 @@ overheads dominate:
 
 - :func:`config_free_fast`: configuration space (the body footprint's dilation),
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
-- :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes),
+- :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes; the
+  cells of a raster by :func:`flat_cells`, also used by :func:`frontier_mask_kernel`),
 - :func:`mark_discs_kernel`: the discs of the goal nodes (what fallback goals need not cover),
 - :func:`fallback_kernel`: fallback goals (frontier pieces by :func:`piece_labels_kernel`,
   nearest C-space cell of each frontier cell by :func:`nearest_cell_kernel`, sight checks
@@ -14,7 +15,8 @@ overheads dominate:
 - :func:`grid_join_kernel`: a grid path from a point to the nearest node, pulled taut,
 - :func:`nearest_distance_kernel`: the A* heuristic (distance to the nearest goal),
 - :func:`reachable_kernel`: the part of C-space the robot's joins reach,
-- :func:`join_kernel`: the straight joins of a point to its nearest nodes.
+- :func:`join_kernel`: the straight joins of a point to its nearest nodes,
+- :func:`shortcut_kernel`: the waypoints a planned path keeps after string pulling.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ __all__ = [
     "count_in_discs_kernel",
     "fallback_kernel",
     "fallback_pick_kernel",
+    "flat_cells",
     "frontier_mask_kernel",
     "grid_join_kernel",
     "join_kernel",
@@ -42,6 +45,7 @@ __all__ = [
     "nearest_distance_kernel",
     "piece_labels_kernel",
     "reachable_kernel",
+    "shortcut_kernel",
 ]
 
 
@@ -233,30 +237,67 @@ def fallback_pick_kernel(rows, cols, lab, order, ir, ic, blocked, tries):  # noq
 def summed_area_table(mask):  # pragma: no cover
     """``table[r, c]`` = number of ``mask`` cells above row ``r`` and left of column ``c``.
 
-    Shape ``(rows + 1, cols + 1)``, int64; the cells of ``[top, bottom) x [left, right)``
-    number ``table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]``.
+    Shape ``(rows + 1, cols + 1)``, int32 (half the cache lines of int64; a raster of fewer
+    than 2**31 cells); the cells of ``[top, bottom) x [left, right)`` number
+    ``table[bottom, right] - table[top, right] - table[bottom, left] + table[top, left]``.
+    Each row is its running count plus the row above, on flat slices: plain loops whose
+    indices need no negative-index checks (the second one vectorises).
     """
     rows, cols = mask.shape
-    table = np.zeros((rows + 1, cols + 1), np.int64)
+    w = cols + 1
+    table = np.empty((rows + 1) * w, np.int32)
+    table[:w] = 0
+    m = mask.ravel().view(np.uint8)
     for r in range(rows):
-        run = 0
+        above = table[r * w : r * w + w]
+        here = table[r * w + w : r * w + 2 * w]
+        line = m[r * cols : r * cols + cols]
+        run = np.int32(0)
+        here[0] = 0
         for c in range(cols):
-            run += mask[r, c]
-            table[r + 1, c + 1] = table[r, c + 1] + run
-    return table
+            run += line[c]
+            here[c + 1] = run
+        for c in range(w):
+            here[c] += above[c]
+    return table.reshape((rows + 1, w))
 
 
 @njit(cache=True)
-def count_in_discs_kernel(cells, rows, cols, r0, c0, half):  # noqa: PLR0917  # pragma: no cover
-    """Cells of a ``(rows, cols)`` mask in the disc around each point ``(r0[i], c0[i])``.
+def flat_cells(flat):  # pragma: no cover
+    """The indices of the set cells of a flat boolean raster, in order (``np.flatnonzero``).
 
-    ``cells``: the flat indices of the mask's cells in raster order (``np.flatnonzero``).
+    Eight cells (one 64-bit word) at a time: most words of a frontier raster are empty.
+    """
+    n = flat.shape[0]
+    cells = np.empty(n, np.int64)
+    count = 0
+    whole = n - n % 8
+    words = flat[:whole].view(np.uint64)
+    for w in range(words.shape[0]):
+        if words[w] != 0:
+            for i in range(8 * w, 8 * w + 8):
+                if flat[i]:
+                    cells[count] = i
+                    count += 1
+    for i in range(whole, n):
+        if flat[i]:
+            cells[count] = i
+            count += 1
+    return cells[:count]
+
+
+@njit(cache=True)
+def count_in_discs_kernel(mask, r0, c0, half):  # pragma: no cover
+    """Cells of ``mask`` in the disc around each point ``(r0[i], c0[i])``.
+
     ``half``: the disc's rows, ``dr = -k .. k`` (``k = len(half) // 2``), each the centred
     run of columns ``-half[dr + k] .. half[dr + k]`` (a disc's rows are such runs). The
     cells are bucketed by row once; each disc row then counts its run of columns by two
     binary searches in its raster row's sorted columns, so the cost follows the cells and
     the disc's height, not the disc's area or the raster.
     """
+    rows, cols = mask.shape
+    cells = flat_cells(mask.ravel())
     n_cells = cells.shape[0]
     start = np.zeros(rows + 1, np.int64)  # the cells of row r: start[r] .. start[r + 1]
     col = np.empty(n_cells, np.int64)
@@ -368,22 +409,8 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
             mr[c] = ur[c] & ~gr[c] & (wu[c] | wc[c] | wd[c])
     if min_piece <= 1:
         return mask.reshape((rows, cols))
-    # The frontier cells in raster order, 8 cells (one 64-bit word) at a time: most words
-    # are empty.
-    cells = np.empty(n, np.int64)
-    count = 0
-    whole = n - n % 8
-    words = mask[:whole].view(np.uint64)
-    for w in range(words.shape[0]):
-        if words[w] != 0:
-            for i in range(8 * w, 8 * w + 8):
-                if mask[i]:
-                    cells[count] = i
-                    count += 1
-    for i in range(whole, n):
-        if mask[i]:
-            cells[count] = i
-            count += 1
+    cells = flat_cells(mask)  # the frontier cells in raster order
+    count = cells.shape[0]
     seen = np.zeros(n, np.bool_)
     stack_r = np.empty(count, np.int64)
     stack_c = np.empty(count, np.int64)
@@ -418,16 +445,30 @@ def frontier_mask_kernel(free, unknown, ignored, min_piece):  # pragma: no cover
 
 
 @njit(cache=True)
-def grid_join_kernel(config, node_at, r0, c0):  # pragma: no cover
+def grid_join_kernel(config, node_r, node_c, r0, c0):  # pragma: no cover
     """Shortest 8-connected path in ``config`` from ``(r0, c0)`` to the nearest node cell.
 
-    Dijkstra (steps of 1 and sqrt 2 cells, ties to the smaller flat index) stops at the
-    first cell with ``node_at > 0``; the cell path is then pulled taut: from each corner, the
-    farthest later path cell in straight sight (exact traversal of ``~config``) is the next.
-    Returns ``(node index or -1, corners (K, 2) [row, col] from the point to the node)``.
+    ``node_r``, ``node_c``: the nodes' cells; those outside the raster or off ``config`` are
+    skipped, and of several nodes on one cell the first counts. Dijkstra (steps of 1 and
+    sqrt 2 cells, ties to the smaller flat index) stops at the first node cell it settles;
+    the cell path is then pulled taut: from each corner, the farthest later path cell in
+    straight sight (exact traversal of ``~config``) is the next. Returns ``(node index or
+    -1, corners (K, 2) [row, col] from the point to the node)``.
     """
     rows, cols = config.shape
     n = rows * cols
+    # node_at[r, c]: 1 + the index of the first node on that cell, 0 for none (the last
+    # written wins: the nodes from the last one down).
+    node_at = np.zeros((rows, cols), np.int32)
+    any_node = False
+    for i in range(node_r.shape[0] - 1, -1, -1):
+        r = node_r[i]
+        c = node_c[i]
+        if 0 <= r < rows and 0 <= c < cols and config[r, c]:
+            node_at[r, c] = i + 1
+            any_node = True
+    if not any_node:
+        return -1, np.zeros((0, 2), np.int64)
     dist = np.full(n, np.inf)
     prev = np.full(n, -1, np.int64)
     done = np.zeros(n, np.bool_)
@@ -596,16 +637,34 @@ def nearest_distance_kernel(points, targets):  # pragma: no cover
     ``np.hypot`` of the coordinate differences (target minus point), the minimum over the
     targets: the floats of the numpy broadcast it replaced (the same libm ``hypot``; a
     minimum does not depend on the order). ``targets`` must not be empty.
+
+    ``hypot`` (a libm call) is taken only of the targets whose squared distance (a cheap
+    loop that vectorises) is within a relative ``1e-9`` of the least: both are within an
+    ulp or so of the true values, so the target of the least ``hypot`` is among them and
+    the minimum is the same float.
     """
     n = points.shape[0]
+    m = targets.shape[0]
+    tx = targets[:, 0].copy()
+    ty = targets[:, 1].copy()
+    d2 = np.empty(m)
     out = np.empty(n)
     for i in range(n):
         px = points[i, 0]
         py = points[i, 1]
-        best = np.hypot(targets[0, 0] - px, targets[0, 1] - py)
-        for j in range(1, targets.shape[0]):
-            d = np.hypot(targets[j, 0] - px, targets[j, 1] - py)
-            best = min(best, d)
+        for j in range(m):
+            dx = tx[j] - px
+            dy = ty[j] - py
+            d2[j] = dx * dx + dy * dy
+        least = d2[0]
+        for j in range(1, m):
+            least = min(least, d2[j])
+        # The absolute term keeps the bound when a tiny square underflows to zero.
+        limit = least * (1.0 + 1e-9) + 1e-300
+        best = np.inf
+        for j in range(m):
+            if d2[j] <= limit:
+                best = min(best, np.hypot(tx[j] - px, ty[j] - py))
         out[i] = best
     return out
 
@@ -622,8 +681,9 @@ def piece_labels_kernel(rows, cols, cells):  # pragma: no cover
     the cost follows the cells, not the raster (a few hundred frontier cells of ~24 000).
     """
     m = cells.shape[0]
-    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask.
-    at = np.zeros(rows * cols, np.int64)
+    # at[flat index] = 1 + the cell's position in ``cells``, 0 off the mask (int32: half
+    # the raster-sized zeroing of int64, for a raster of fewer than 2**31 cells).
+    at = np.zeros(rows * cols, np.int32)
     for j in range(m):
         at[cells[j]] = j + 1
     labels = np.zeros(m, np.int32)
@@ -660,64 +720,75 @@ def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
     """The 8-connected components of ``mask`` that hold any of the seed cells.
 
     Seeds outside the raster or off ``mask`` are skipped. Returns ``(part, found)``:
-    ``found`` is whether any seed lay on ``mask``. A scanline flood fill (each run of cells
-    is filled whole, then the rows above and below are scanned one column past its ends
-    for new runs): the cells of ``labels == k`` for the seeds' labels ``k`` of
+    ``found`` is whether any seed lay on ``mask``. A scanline flood fill over runs: a run
+    of cells is filled whole as soon as it is found and pushed once, and each popped run
+    scans the rows above and below one column past its ends for new runs, diagonal
+    neighbours included: the cells of ``labels == k`` for the seeds' labels ``k`` of
     :func:`toponav.topology.components.label_kernel`, without labelling the whole raster.
     """
     rows, cols = mask.shape
+    n = rows * cols
     # 0 off the mask, 1 on it and not reached yet, 2 reached: one read per test.
-    state = mask.view(np.uint8).copy()
+    state = mask.view(np.uint8).ravel().copy()
     found = False
-    # A cell is pushed at most once per filled run of the rows above and below whose window
-    # holds it: at most twice from each (the windows of a row's runs overlap by one column).
-    stack_r = np.empty(4 * rows * cols + 1, np.int64)
-    stack_c = np.empty(4 * rows * cols + 1, np.int64)
+    # The filled runs still to scan from (row, first and last column): each is pushed
+    # once, and there are no more runs than cells.
+    run_r = np.empty(n + 1, np.int64)
+    run_lo = np.empty(n + 1, np.int64)
+    run_hi = np.empty(n + 1, np.int64)
     for s in range(seed_r.shape[0]):
         r = seed_r[s]
         c = seed_c[s]
-        if r < 0 or r >= rows or c < 0 or c >= cols or state[r, c] == 0:
+        if r < 0 or r >= rows or c < 0 or c >= cols or state[r * cols + c] == 0:
             continue
         found = True
-        stack_r[0] = r
-        stack_c[0] = c
+        base = r * cols
+        if state[base + c] == 2:
+            continue  # in the component of an earlier seed
+        lo = c
+        while lo > 0 and state[base + lo - 1] == 1:
+            lo -= 1
+        hi = c
+        while hi < cols - 1 and state[base + hi + 1] == 1:
+            hi += 1
+        for j in range(base + lo, base + hi + 1):
+            state[j] = 2
+        run_r[0] = r
+        run_lo[0] = lo
+        run_hi[0] = hi
         top = 1
         while top > 0:
             top -= 1
-            r = stack_r[top]
-            c = stack_c[top]
-            line = state[r]
-            if line[c] != 1:
-                continue
-            lo = c
-            while lo > 0 and line[lo - 1] == 1:
-                lo -= 1
-            hi = c
-            while hi < cols - 1 and line[hi + 1] == 1:
-                hi += 1
-            for j in range(lo, hi + 1):
-                line[j] = 2
-            # New runs in the rows above and below, diagonal neighbours included.
+            r = run_r[top]
+            lo = run_lo[top]
+            hi = run_hi[top]
             for a in (r - 1, r + 1):
                 if a < 0 or a >= rows:
                     continue
-                near = state[a]
+                nb = a * cols
                 j = max(lo - 1, 0)
                 end = min(hi + 1, cols - 1)
                 while j <= end:
-                    if near[j] == 1:
-                        stack_r[top] = a
-                        stack_c[top] = j
-                        top += 1
-                        while j <= end and near[j] == 1:
-                            j += 1
-                    else:
+                    if state[nb + j] != 1:
                         j += 1
-    part = np.empty((rows, cols), np.bool_)
-    for r in range(rows):
-        for c in range(cols):
-            part[r, c] = state[r, c] == 2
-    return part, found
+                        continue
+                    left = j
+                    while left > 0 and state[nb + left - 1] == 1:
+                        left -= 1
+                    right = j
+                    while right < cols - 1 and state[nb + right + 1] == 1:
+                        right += 1
+                    for k in range(nb + left, nb + right + 1):
+                        state[k] = 2
+                    run_r[top] = a
+                    run_lo[top] = left
+                    run_hi[top] = right
+                    top += 1
+                    j = right + 2  # the cell after the run is not on the mask or reached
+    part = np.empty(n, np.bool_)
+    for i in range(n):
+        part[i] = state[i] == 2
+    return part.reshape((rows, cols)), found
 
 
 @njit(cache=True)
@@ -779,6 +850,29 @@ def fallback_kernel(frontier, covered, config, blocked, limit, min_cells, tries)
             order[a:b] = group[np.argsort(dist[group], kind="mergesort")]
     picked = fallback_pick_kernel(cell_r, cell_c, lab, order, tr, tc, blocked, tries)
     return picked, sizes
+
+
+@njit(cache=True)
+def shortcut_kernel(blocked, us, vs):  # pragma: no cover
+    """The points kept by greedy string pulling (:func:`toponav.explore.graph_nav.shortcut_path`).
+
+    ``us``, ``vs``: image coordinates of the robot (index 0) and then of the waypoints. From
+    the robot, then from each kept point, the farthest later point in straight sight (the
+    segment crosses no ``blocked`` cell, :func:`toponav.raycast.segment_is_clear`) is the
+    next; the adjacent point is kept when none farther is. Returns the kept indices.
+    """
+    n = us.shape[0]
+    kept = np.empty(max(n - 1, 0), np.int64)
+    m = 0
+    i = 0
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not segment_is_clear(blocked, us[i], vs[i], us[j], vs[j]):
+            j -= 1
+        kept[m] = j
+        m += 1
+        i = j
+    return kept[:m]
 
 
 @njit(cache=True)
