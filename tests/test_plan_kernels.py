@@ -15,26 +15,6 @@ from toponav.frame import GridFrame
 from toponav.raycast import segment_is_clear
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 10_000), st.floats(0.0, 5.0), st.sampled_from([0.0, 0.02, 0.1, 0.4]))
-def test_config_free_fast_equals_configuration_free(seed, radius, density):
-    from scipy import ndimage  # noqa: PLC0415
-
-    from toponav.world.reachability import body_footprint  # noqa: PLC0415
-
-    rng = np.random.default_rng(seed)
-    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
-    blocked = rng.random(shape) < density
-    # The reference: scipy's dilation by the body footprint, outside the raster blocked.
-    fp = body_footprint(radius)
-    pad = fp.shape[0] // 2
-    padded = np.pad(blocked, pad, constant_values=True)
-    expected = ~ndimage.binary_dilation(padded, structure=fp)[
-        pad : pad + shape[0], pad : pad + shape[1]
-    ]
-    assert np.array_equal(pk.config_free_fast(blocked, radius), expected)
-
-
 def _frontier_reference(free, unknown, ignored, min_piece):
     from scipy import ndimage  # noqa: PLC0415
 
@@ -165,14 +145,6 @@ def test_mark_discs_matches_brute_force(seed, radius_cells):
     assert np.array_equal(
         pk.mark_discs_kernel(rows, cols, r0, c0, gn.disc_rows(radius_cells)), want
     )
-
-
-def test_config_free_radii_equal_one_radius_at_a_time():
-    rng = np.random.default_rng(8)
-    blocked = rng.random((40, 50)) < 0.05
-    radii = (0.0, 2.85, 3.15, 4.5)
-    for got, radius in zip(pk.config_free_radii(blocked, radii), radii, strict=True):
-        assert np.array_equal(got, pk.config_free_fast(blocked, radius))
 
 
 @settings(max_examples=40, deadline=None)

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
 from toponav.errors import InvalidParameterError, StartPoseError
@@ -14,6 +16,7 @@ from toponav.world.reachability import (
     body_footprint,
     body_overlaps_occupied,
     configuration_free,
+    configuration_free_radii,
     dilate,
     reachable_free_mask,
     sample_start_pose,
@@ -134,3 +137,27 @@ def test_dilate_is_scipys_binary_dilation_by_the_footprint(radius):
         mask = rng.random(shape) < share
         expected = ndimage.binary_dilation(mask, structure=footprint)
         np.testing.assert_array_equal(dilate(mask, footprint), expected)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.0, 5.0), st.sampled_from([0.0, 0.02, 0.1, 0.4]))
+def test_configuration_free_equals_scipy_dilation_by_the_footprint(seed, radius, density):
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 40)), int(rng.integers(1, 40)))
+    blocked = rng.random(shape) < density
+    # The reference: scipy's dilation by the body footprint, outside the raster blocked.
+    fp = body_footprint(radius)
+    pad = fp.shape[0] // 2
+    padded = np.pad(blocked, pad, constant_values=True)
+    expected = ~ndimage.binary_dilation(padded, structure=fp)[
+        pad : pad + shape[0], pad : pad + shape[1]
+    ]
+    assert np.array_equal(configuration_free(blocked, radius), expected)
+
+
+def test_configuration_free_radii_equal_one_radius_at_a_time():
+    rng = np.random.default_rng(8)
+    blocked = rng.random((40, 50)) < 0.05
+    radii = (0.0, 2.85, 3.15, 4.5)
+    for got, radius in zip(configuration_free_radii(blocked, radii), radii, strict=True):
+        assert np.array_equal(got, configuration_free(blocked, radius))

@@ -4,7 +4,6 @@ One call each per graph decision, each bit for bit the array code it replaced (s
 skimage / networkx on the whole grid), only faster on the paper's small grids, where call
 overheads dominate:
 
-- :func:`config_free_fast`: configuration space (the body footprint's dilation),
 - :func:`frontier_mask_kernel`: frontier cells in pieces of a least size,
 - :func:`count_in_discs_kernel`: frontier cells around each node (goal nodes; the
   cells of a raster by :func:`flat_cells`, also used by :func:`frontier_mask_kernel`),
@@ -21,7 +20,6 @@ overheads dominate:
 
 from __future__ import annotations
 
-import functools
 import heapq
 import math
 
@@ -31,8 +29,6 @@ from numba import njit
 from toponav.raycast import segment_is_clear
 
 __all__ = [
-    "config_free_fast",
-    "config_free_radii",
     "count_in_discs_kernel",
     "fallback_kernel",
     "fallback_pick_kernel",
@@ -47,104 +43,6 @@ __all__ = [
     "reachable_kernel",
     "shortcut_kernel",
 ]
-
-
-def config_free_fast(blocked: np.ndarray, radius_cells: float) -> np.ndarray:
-    """``toponav.world.reachability.configuration_free(blocked, radius_cells)``, bit for bit.
-
-    The same footprint (``body_footprint``: a disc, so each of its rows is one centred run of
-    cells), dilated by numba passes over the row-wise clear runs of each half-width
-    instead of scipy's generic binary dilation: about 30x faster on the paper's small grids,
-    where the explorer computes it up to three times per decision.
-    """
-    return config_free_radii(blocked, (radius_cells,))[0]
-
-
-def config_free_radii(blocked: np.ndarray, radii_cells: tuple[float, ...]) -> list[np.ndarray]:
-    """:func:`config_free_fast` of one ``blocked`` raster for several radii.
-
-    The row-wise clear runs (:func:`_row_clear_kernel`) are computed once for all radii.
-    """
-    rows = [_footprint_rows(float(radius)) for radius in radii_cells]
-    widest = max((int(half.max()) for half, _k in rows), default=0)
-    clear = _row_clear_kernel(np.ascontiguousarray(blocked, dtype=np.bool_), widest)
-    return [_footprint_fit_kernel(clear, half, k) for half, k in rows]
-
-
-@functools.lru_cache(maxsize=16)
-def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
-    """Half-widths of the footprint's rows (``dr = -k..k``) and ``k``; read only, cached."""
-    from toponav.world.reachability import body_footprint  # noqa: PLC0415
-
-    footprint = body_footprint(radius_cells)
-    widths = footprint.sum(axis=1).astype(np.int64)
-    rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
-    k = int(rows[-1]) - footprint.shape[0] // 2
-    half = (widths[rows] - 1) // 2
-    half.setflags(write=False)
-    return half, k
-
-
-@njit(cache=True)
-def _row_clear_kernel(blocked, widest):  # pragma: no cover
-    """``clear[h, r, c]``: columns ``c - h .. c + h`` of row ``r`` lie inside and unblocked.
-
-    For ``h = 0 .. widest``, each layer the one below narrowed by one column each way, over
-    the raster as one flat run of cells (the columns within ``h`` of a row's ends are then
-    cleared): long branch-free byte loops that vectorise, where a running distance to the
-    nearest blocked cell carries a dependency from cell to cell (4x slower). Outside the
-    raster counts as blocked (the body cannot leave the map).
-    """
-    rows, cols = blocked.shape
-    n = rows * cols
-    flat = blocked.ravel()
-    clear = np.zeros((widest + 1, n), np.bool_)
-    free = clear[0]
-    for i in range(n):
-        free[i] = not flat[i]
-    for h in range(1, widest + 1):
-        m = n - 2 * h
-        if cols <= 2 * h or m <= 0:
-            continue  # no column is h from both ends: the layer stays False
-        # Slices with the offsets folded in: plain i-indexed loops that vectorise.
-        inner = clear[h - 1, h:]
-        left = free[:m]
-        right = free[2 * h :]
-        out = clear[h, h:]
-        for i in range(m):
-            out[i] = inner[i] & left[i] & right[i]
-        layer = clear[h]
-        for r in range(rows):  # within h of a row's ends, the run would leave the raster
-            for c in range(h):
-                layer[r * cols + c] = False
-                layer[r * cols + cols - 1 - c] = False
-    return clear.reshape((widest + 1, rows, cols))
-
-
-@njit(cache=True)
-def _footprint_fit_kernel(clear, half, k):  # pragma: no cover
-    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
-
-    ``clear``: :func:`_row_clear_kernel` of the blocked raster, with at least
-    ``max(half) + 1`` layers. Outside the raster counts as blocked. One flat loop per
-    footprint row over all raster rows at once (branch-free, vectorised).
-    """
-    rows, cols = clear.shape[1], clear.shape[2]
-    # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
-    out = np.zeros(rows * cols, np.bool_)
-    m = (rows - 2 * k) * cols  # the cells of rows k .. rows - k - 1
-    if m > 0:
-        dst = out[k * cols : k * cols + m]
-        # Footprint row j (dr = j - k) of raster row r is raster row r - k + j: a slice of
-        # layer half[j] that starts j rows in.
-        src = clear[half[0]].ravel()[:m]
-        for i in range(m):
-            dst[i] = src[i]
-        for j in range(1, 2 * k + 1):
-            src = clear[half[j]].ravel()[j * cols : j * cols + m]
-            for i in range(m):
-                dst[i] &= src[i]
-    return out.reshape((rows, cols))
 
 
 @njit(cache=True)

@@ -23,6 +23,7 @@ from toponav.explore import topo_kernels as tk
 from toponav.explore.topo_following import FollowPlan
 from toponav.mapping import OccupancyGrid
 from toponav.types import Observation
+from toponav.world.reachability import configuration_free, configuration_free_radii
 
 
 class FrontierPlanning:
@@ -202,7 +203,7 @@ class FrontierPlanning:
         # The robot joins the graph through the passable cells (~blocked) with its bare body
         # (_choose_path): the same blocked raster, so both C-spaces come from one pass of
         # row-wise clear runs.
-        config, join_free = pk.config_free_radii(blocked, (radius, self._body_radius_cells))
+        config, join_free = configuration_free_radii(blocked, (radius, self._body_radius_cells))
         topo = build_graph(config, grid.frame, unknown=unknown, **dict(self.params.graph_options))
         # build_graph's graph is simple already (one edge per node pair, no self-loop, a
         # float ``length_m`` on each), and every reader here goes by node order and edges()
@@ -260,7 +261,7 @@ class FrontierPlanning:
         body = self._body_radius_cells
         u, v = self._uv(*robot_xy)  # frame.world_to_cell of the robot, without array calls
         r, c = math.floor(v), math.floor(u)
-        for blocked_of in (lambda: ~join_free, lambda: ~pk.config_free_fast(occupied, body)):
+        for blocked_of in (lambda: ~join_free, lambda: ~configuration_free(occupied, body)):
             join_blocked = blocked_of()
             join_blocked[r, c] = False
             links = gn.join_candidates(

@@ -14,6 +14,7 @@ body between obstacles, so it is not counted as a passage.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -75,12 +76,113 @@ def configuration_free(occupied: NDArray[np.bool_], body_radius_cells: float) ->
     occupied = np.asarray(occupied, dtype=bool)
     if occupied.ndim != 2:
         raise InvalidParameterError(f"occupied must be 2-D, got shape {occupied.shape}")
-    footprint = body_footprint(body_radius_cells)
-    pad = footprint.shape[0] // 2
-    # Outside the raster is a wall: pad before dilating so the body cannot leave the map.
-    padded = np.pad(occupied, pad, mode="constant", constant_values=True)
-    blocked = dilate(padded, footprint)
-    return ~blocked[pad:-pad, pad:-pad] if pad else ~blocked
+    return configuration_free_radii(occupied, (body_radius_cells,))[0]
+
+
+def configuration_free_radii(
+    occupied: NDArray[np.bool_], radii_cells: tuple[float, ...]
+) -> list[NDArray[np.bool_]]:
+    """:func:`configuration_free` of one obstacle raster for several body radii.
+
+    The footprint of :func:`body_footprint` is a disc, so each of its rows is one centred
+    run of cells: a centre is free when, for every footprint row, the run of that row's
+    half-width around it in the raster row it falls on is clear. The row-wise clear runs
+    of every half-width (:func:`_row_clear_kernel`) are computed once for all radii; the
+    fit is then one flat AND per footprint row (:func:`_footprint_fit_kernel`). The same
+    cells as scipy's binary dilation by the footprint; 11-15x faster than the running-count
+    :func:`dilate` for radii of a few cells, as fast at ten.
+    Memory: one byte per cell and half-width (the widest footprint row).
+
+    Parameters
+    ----------
+    occupied : ndarray of bool, shape (rows, cols)
+        The obstacle raster (unknown cells should already be occupied).
+    radii_cells : tuple of float
+        Body radii in cells, each finite and >= 0.
+
+    Returns
+    -------
+    list of ndarray of bool, shape (rows, cols)
+        One configuration space per radius, in order.
+    """
+    rows = [_footprint_rows(float(radius)) for radius in radii_cells]
+    widest = max((int(half.max()) for half, _k in rows), default=0)
+    clear = _row_clear_kernel(np.ascontiguousarray(occupied, dtype=np.bool_), widest)
+    return [_footprint_fit_kernel(clear, half, k) for half, k in rows]
+
+
+@functools.lru_cache(maxsize=16)
+def _footprint_rows(radius_cells: float) -> tuple[np.ndarray, int]:
+    """Half-widths of the footprint's rows (``dr = -k..k``) and ``k``; read only, cached."""
+    footprint = body_footprint(radius_cells)
+    widths = footprint.sum(axis=1).astype(np.int64)
+    rows = np.flatnonzero(widths)  # the outer rows of the footprint array may be empty
+    k = int(rows[-1]) - footprint.shape[0] // 2
+    half = (widths[rows] - 1) // 2
+    half.setflags(write=False)
+    return half, k
+
+
+@njit(cache=True)
+def _row_clear_kernel(blocked, widest):  # pragma: no cover
+    """``clear[h, r, c]``: columns ``c - h .. c + h`` of row ``r`` lie inside and unblocked.
+
+    For ``h = 0 .. widest``, each layer the one below narrowed by one column each way, over
+    the raster as one flat run of cells (the columns within ``h`` of a row's ends are then
+    cleared): long branch-free byte loops that vectorise, where a running distance to the
+    nearest blocked cell carries a dependency from cell to cell (4x slower). Outside the
+    raster counts as blocked (the body cannot leave the map).
+    """
+    rows, cols = blocked.shape
+    n = rows * cols
+    flat = blocked.ravel()
+    clear = np.zeros((widest + 1, n), np.bool_)
+    free = clear[0]
+    for i in range(n):
+        free[i] = not flat[i]
+    for h in range(1, widest + 1):
+        m = n - 2 * h
+        if cols <= 2 * h or m <= 0:
+            continue  # no column is h from both ends: the layer stays False
+        # Slices with the offsets folded in: plain i-indexed loops that vectorise.
+        inner = clear[h - 1, h:]
+        left = free[:m]
+        right = free[2 * h :]
+        out = clear[h, h:]
+        for i in range(m):
+            out[i] = inner[i] & left[i] & right[i]
+        layer = clear[h]
+        for r in range(rows):  # within h of a row's ends, the run would leave the raster
+            for c in range(h):
+                layer[r * cols + c] = False
+                layer[r * cols + cols - 1 - c] = False
+    return clear.reshape((widest + 1, rows, cols))
+
+
+@njit(cache=True)
+def _footprint_fit_kernel(clear, half, k):  # pragma: no cover
+    """Cells whose footprint (row ``dr`` spans ``c +- half[dr + k]``) meets no blocked cell.
+
+    ``clear``: :func:`_row_clear_kernel` of the blocked raster, with at least
+    ``max(half) + 1`` layers. Outside the raster counts as blocked. One flat loop per
+    footprint row over all raster rows at once (branch-free, vectorised).
+    """
+    rows, cols = clear.shape[1], clear.shape[2]
+    # Rows closer than k to the raster's edge stay False: the footprint reaches outside.
+    out = np.zeros(rows * cols, np.bool_)
+    m = (rows - 2 * k) * cols  # the cells of rows k .. rows - k - 1
+    if m > 0:
+        dst = out[k * cols : k * cols + m]
+        # Footprint row j (dr = j - k) of raster row r is raster row r - k + j: a slice of
+        # layer half[j] that starts j rows in.
+        src = clear[half[0]].ravel()[:m]
+        for i in range(m):
+            dst[i] = src[i]
+        for j in range(1, 2 * k + 1):
+            src = clear[half[j]].ravel()[j * cols : j * cols + m]
+            for i in range(m):
+                dst[i] &= src[i]
+    return out.reshape((rows, cols))
 
 
 def dilate(mask: NDArray[np.bool_], footprint: NDArray[np.bool_]) -> NDArray[np.bool_]:
