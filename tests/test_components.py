@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from toponav.topology.components import label
+from toponav.topology.components import drop_small, label
 
 
 @pytest.mark.parametrize("eight", [True, False])
@@ -62,3 +62,34 @@ def test_runs_across_many_words_equal_scipy():
         labels, sizes, _ = label(mask, eight=True)
         assert np.array_equal(labels, ref)
         assert len(sizes) == n + 1
+
+
+def test_drop_small_keeps_the_large_components_like_scipy():
+    rng = np.random.default_rng(5)
+    structure = np.ones((3, 3), bool)
+    n_dropped = 0
+    for _ in range(300):
+        shape = tuple(int(n) for n in rng.integers(1, 30, 2))
+        mask = rng.random(shape) < rng.uniform(0.05, 0.95)
+        min_cells = int(rng.integers(2, 20))
+        ref, n = ndimage.label(mask, structure=structure)
+        sizes = np.bincount(ref.ravel(), minlength=n + 1)
+        keep = sizes >= min_cells
+        keep[0] = False
+        out = drop_small(mask, min_cells)
+        assert out.dtype == np.bool_
+        assert np.array_equal(out, keep[ref])
+        if keep[1:].all():
+            assert out is mask  # nothing dropped: the input itself
+        else:
+            assert out is not mask
+            n_dropped += 1
+    assert n_dropped > 50
+
+
+def test_drop_small_without_threshold_or_cells_returns_the_input():
+    mask = np.eye(3, dtype=bool)
+    assert drop_small(mask, 1) is mask
+    empty = np.zeros((4, 5), bool)
+    assert drop_small(empty, 9) is empty
+    assert not drop_small(mask, 4).any()

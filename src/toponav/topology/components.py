@@ -14,16 +14,16 @@ from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import NDArray
 
-__all__ = ["label", "label_kernel", "select_kernel"]
+__all__ = ["drop_small", "label", "label_kernel"]
 
 
 @njit(cache=True)
-def label_kernel(mask, eight):  # pragma: no cover
-    """Labels (int32, 0 off ``mask``), sizes and first cells of the components of ``mask``.
+def _runs_kernel(mask, eight):  # pragma: no cover
+    """Runs of ``mask`` along its rows and their union-find forest (roots final).
 
-    ``eight``: 8-connected components, else 4-connected. Returns ``(labels, sizes, first)``
-    with ``sizes[0] = 0`` and ``sizes[k]`` the cell count of label ``k``, ``first[k]`` the
-    flat index (``row * cols + col``) of its first cell in raster order (``first[0] = -1``).
+    Returns ``(run_start, run_end, root, n_runs)``: flat index of each run's first cell and
+    one past its last, in raster order, and the root of each run's component (its first run
+    in raster order). ``eight``: 8-connected, else 4-connected.
 
     Runs of cells along the rows are joined with the overlapping runs of the row above
     (union-find with path halving, the root of a set is its first run in raster order), so
@@ -90,22 +90,35 @@ def label_kernel(mask, eight):  # pragma: no cover
                 n_runs += 1
         prev_start = cur_start
         prev_end = n_runs
+    for i in range(n_runs):
+        # Runs in raster order: a run's parent is an earlier run whose root is final.
+        parent[i] = parent[parent[i]]
+    return run_start, run_end, parent, n_runs
+
+
+@njit(cache=True)
+def label_kernel(mask, eight):  # pragma: no cover
+    """Labels (int32, 0 off ``mask``), sizes and first cells of the components of ``mask``.
+
+    ``eight``: 8-connected components, else 4-connected. Returns ``(labels, sizes, first)``
+    with ``sizes[0] = 0`` and ``sizes[k]`` the cell count of label ``k``, ``first[k]`` the
+    flat index (``row * cols + col``) of its first cell in raster order (``first[0] = -1``).
+    The runs and their components come from :func:`_runs_kernel`.
+    """
+    rows, cols = mask.shape
+    run_start, run_end, root, n_runs = _runs_kernel(mask, eight)
     labels = np.zeros(rows * cols, np.int32)
     run_label = np.empty(max(n_runs, 1), np.int32)
     sizes = np.zeros(n_runs + 1, np.int64)
     first = np.full(n_runs + 1, -1, np.int64)
     n = 0
     for i in range(n_runs):
-        root = i
-        while parent[root] != root:
-            parent[root] = parent[parent[root]]
-            root = parent[root]
-        if root == i:
+        if root[i] == i:
             n += 1
             run_label[i] = n
             first[n] = run_start[i]
         else:
-            run_label[i] = run_label[root]  # the root is an earlier run
+            run_label[i] = run_label[root[i]]  # the root is an earlier run
         k = run_label[i]
         sizes[k] += run_end[i] - run_start[i]
         labels[run_start[i] : run_end[i]] = k
@@ -113,17 +126,29 @@ def label_kernel(mask, eight):  # pragma: no cover
 
 
 @njit(cache=True)
-def select_kernel(labels, keep):  # pragma: no cover
-    """``keep[labels]`` (a boolean raster of the cells whose label is kept), in one pass.
+def drop_small_kernel(mask, min_cells):  # pragma: no cover
+    """``(changed, kept)``: the cells of the components of at least ``min_cells`` cells.
 
-    Labels are read as unsigned (they are >= 0), which spares numba a negative-index test.
+    8-connected components (:func:`_runs_kernel`); ``changed`` is False when no component
+    is smaller, and ``kept`` is then an empty placeholder (the caller keeps ``mask``).
     """
-    out = np.empty(labels.shape, np.bool_)
-    flat = labels.reshape(-1)
-    dst = out.reshape(-1)
-    for i in range(flat.size):
-        dst[i] = keep[np.uint32(flat[i])]
-    return out
+    rows, cols = mask.shape
+    run_start, run_end, root, n_runs = _runs_kernel(mask, True)
+    size = np.zeros(max(n_runs, 1), np.int64)
+    for i in range(n_runs):
+        size[root[i]] += run_end[i] - run_start[i]
+    changed = False
+    for i in range(n_runs):
+        if root[i] == i and size[i] < min_cells:
+            changed = True
+            break
+    if not changed:
+        return False, np.zeros((0, 0), np.bool_)
+    out = np.zeros(rows * cols, np.bool_)
+    for i in range(n_runs):
+        if size[root[i]] >= min_cells:
+            out[run_start[i] : run_end[i]] = True
+    return True, out.reshape(rows, cols)
 
 
 def label(
@@ -135,3 +160,15 @@ def label(
     4-connected structure; the number of components is ``len(sizes) - 1``.
     """
     return label_kernel(np.ascontiguousarray(mask, dtype=np.bool_), bool(eight))
+
+
+def drop_small(mask: NDArray[np.bool_], min_cells: int) -> NDArray[np.bool_]:
+    """Cells of the 8-connected components of ``mask`` with at least ``min_cells`` cells.
+
+    Returns ``mask`` itself when no component is smaller (or ``min_cells <= 1``), else a new
+    array.
+    """
+    if min_cells <= 1:
+        return mask
+    changed, kept = drop_small_kernel(np.ascontiguousarray(mask, dtype=np.bool_), int(min_cells))
+    return kept if changed else mask

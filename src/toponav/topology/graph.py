@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from toponav.errors import InvalidParameterError
 from toponav.frame import GridFrame
 from toponav.topology.chaining import Chains, chain_skeleton
-from toponav.topology.components import label, select_kernel
+from toponav.topology.components import drop_small
 from toponav.topology.pruning import PrunedChains, _length_kernel, prune_chains
 from toponav.topology.splitting import METHODS, _split_chain, split_flags, split_index
 from toponav.topology.thinning import thin
@@ -107,18 +107,6 @@ def _mask(name: str, value: ArrayLike, shape: tuple[int, int]) -> NDArray[np.boo
     return arr
 
 
-def _drop_small(free: NDArray[np.bool_], min_cells: int) -> NDArray[np.bool_]:
-    """Free cells of the 8-connected components with at least ``min_cells`` cells."""
-    if min_cells <= 1 or not free.any():
-        return free
-    labels, sizes, _ = label(free, eight=True)
-    keep = sizes >= min_cells
-    if keep[1:].all():
-        return free
-    keep[0] = False
-    return select_kernel(labels, keep)
-
-
 def build_graph(
     free: ArrayLike,
     frame: GridFrame,
@@ -194,12 +182,13 @@ def build_graph(
     min_m2 = _metres("min_component_m2", min_component_m2, 9 * res * res)
     hole_m2 = _metres("min_hole_m2", min_hole_m2, 4 * res * res)
 
-    work = free_arr if unknown_arr is None else free_arr & ~unknown_arr
+    # free and not unknown, in one numpy operation (booleans: True > False only).
+    work = free_arr if unknown_arr is None else np.greater(free_arr, unknown_arr)
     if clear_m > 0:
         from toponav.world.reachability import configuration_free  # noqa: PLC0415
 
         work = work & configuration_free(~work, clear_m / res)
-    work = _drop_small(work, math.ceil(min_m2 / (res * res) - 1e-9))
+    work = drop_small(work, math.ceil(min_m2 / (res * res) - 1e-9))
     blocked = ~work
     t1 = time.perf_counter()
     skeleton = thin(work)
