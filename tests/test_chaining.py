@@ -219,3 +219,17 @@ def test_anchored_paths_are_the_chains_routed_to_their_node_pixels():
             assert np.array_equal(path, np.concatenate([head[::-1], raw[1:-1], tail]))
             assert path[0].tolist() == chains.node_rc[a].tolist()
             assert path[-1].tolist() == chains.node_rc[b].tolist()
+        # The flat pool the pruning reads holds the same pixels, chain after chain.
+        pool, offsets = chains.anchored_pixels, chains.anchored_offsets
+        assert pool.dtype == offsets.dtype == np.int64
+        assert pool.shape == (offsets[-1], 2)
+        assert offsets[0] == 0
+        assert len(offsets) == chains.n_chains + 1
+        for i, path in enumerate(chains.anchored_paths):
+            assert np.array_equal(pool[offsets[i] : offsets[i + 1]], path)
+
+
+def test_anchored_pool_of_a_skeleton_without_chains_is_empty():
+    chains = chain_skeleton(np.zeros((4, 4), bool))
+    assert chains.anchored_pixels.shape == (0, 2)
+    assert chains.anchored_offsets.tolist() == [0]

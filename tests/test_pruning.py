@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import networkx as nx
 import numpy as np
 from hypothesis import given, settings
@@ -130,6 +132,13 @@ def test_chains_of_every_catalogue_map_stay_anchored():
         _check_anchored(p)
         assert np.all(np.diff(p.node_ids) > 0)
         assert p.n_chains <= chains.n_chains
+        # Chains without the chaining kernel's flat pool: the same pruning from their paths.
+        bare = dataclasses.replace(chains, anchored_pixels=None, anchored_offsets=None)
+        q = prune_chains(
+            bare, blocked, min_hole_cells=4.0, prune_length_cells=3.0, spur_clearance_ratio=2.0
+        )
+        for name in ("node_ids", "node_rc", "degree", "src", "dst", "pixels", "offsets"):
+            assert np.array_equal(getattr(p, name), getattr(q, name))
 
 
 def test_spur_shorter_than_the_corridor_half_width_is_pruned():

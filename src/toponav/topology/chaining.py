@@ -410,6 +410,27 @@ def _chain_kernel(skeleton, reduced):
     for i in range(k):
         routed_rc[i, 0] = pr[routed_pix[i]]
         routed_rc[i, 1] = pc[routed_pix[i]]
+    # Every chain's anchored pixels in one array (the pruning reads them so): the routed
+    # pixels of a rerouted chain, else its own.
+    n_anchored = used + k
+    for i in range(n_rerouted):
+        n_anchored -= chain_off[rerouted[i] + 1] - chain_off[rerouted[i]]
+    anchored_rc = np.empty((n_anchored, 2), np.int64)
+    anchored_off = np.zeros(n_chains + 1, np.int64)
+    at = 0
+    i = 0
+    for c in range(n_chains):
+        if i < n_rerouted and rerouted[i] == c:
+            a = routed_off[i]
+            b = routed_off[i + 1]
+            anchored_rc[at : at + b - a] = routed_rc[a:b]
+            i += 1
+        else:
+            a = chain_off[c]
+            b = chain_off[c + 1]
+            anchored_rc[at : at + b - a] = chain_rc[a:b]
+        at += b - a
+        anchored_off[c + 1] = at
     return (
         label,
         node_rc,
@@ -422,6 +443,8 @@ def _chain_kernel(skeleton, reduced):
         rerouted[:n_rerouted].copy(),
         routed_rc,
         routed_off,
+        anchored_rc,
+        anchored_off,
     )
 
 
@@ -449,6 +472,10 @@ class Chains:
         Each path continued through the junction clusters at its ends to the node pixels
         (``node_rc``), as :meth:`route_to_node` routes them; ``None``: not computed. A path
         that already ends at node pixels is its own anchored path (the same array).
+    anchored_pixels, anchored_offsets : ndarray of int, optional
+        The anchored paths concatenated, shape (P, 2), and the start of each, shape (M + 1,):
+        anchored path ``i`` equals ``anchored_pixels[anchored_offsets[i]:anchored_offsets[i +
+        1]]``; ``None``: not computed.
     """
 
     node_rc: NDArray[np.int64]
@@ -459,6 +486,8 @@ class Chains:
     dst: NDArray[np.int64]
     paths: tuple[NDArray[np.int64], ...]
     anchored_paths: tuple[NDArray[np.int64], ...] | None = None
+    anchored_pixels: NDArray[np.int64] | None = None
+    anchored_offsets: NDArray[np.int64] | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -506,8 +535,8 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         raise InvalidParameterError(
             f"skeleton must be a 2-D boolean array, got shape {arr.shape} dtype {arr.dtype}"
         )
-    label, node_rc, kind, route, src, dst, rc, bounds, rerouted, arc, abounds = _chain_kernel(
-        arr.view(np.uint8), _REDUCED
+    (label, node_rc, kind, route, src, dst, rc, bounds, rerouted, arc, abounds, pool, pool_off) = (
+        _chain_kernel(arr.view(np.uint8), _REDUCED)
     )
     # Each path a view of the kernel's flat array (one slice per chain). A chain whose ends
     # are node pixels already is its own anchored path (the same array); the others are
@@ -528,4 +557,6 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         dst=dst,
         paths=paths,
         anchored_paths=tuple(anchored),
+        anchored_pixels=pool,
+        anchored_offsets=pool_off,
     )

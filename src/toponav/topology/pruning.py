@@ -761,6 +761,8 @@ _NO_UNKNOWN = np.zeros((1, 1), np.bool_)
 
 def _anchored_pool(chains: Chains) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """All chains routed to their node pixels, concatenated, and their offsets."""
+    if chains.anchored_pixels is not None and chains.anchored_offsets is not None:
+        return chains.anchored_pixels, chains.anchored_offsets  # made by the chaining kernel
     paths = chains.anchored_paths
     if paths is None:
         # Route the chain's ends through their junction clusters to the node pixels.
