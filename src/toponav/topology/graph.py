@@ -284,6 +284,11 @@ def _assemble_kernel(  # noqa: PLR0917
     first-half-first (a stack of polylines and pieces); a piece without interior pixel is
     dropped (the existing straight edge already covers it). Node kinds: 0 end, 1 junction,
     2 split.
+
+    Returns ``(nodes, node_xy, ends, lengths, pixels, offsets)``: per node (columns) its row,
+    column and kind, and its world x, y; per edge its two nodes, and its ``length_m`` and
+    ``chain_length_m``; the edges' paths concatenated, edge ``i`` being
+    ``pixels[offsets[i]:offsets[i + 1]]``.
     """
     n0 = degree.size
     n_pix = pixels.shape[0]
@@ -308,7 +313,10 @@ def _assemble_kernel(  # noqa: PLR0917
     # Pieces tile their chain with shared end pixels: at most pixels + pieces in all.
     out = np.empty((2 * n_pix + src.size + 2, 2), np.int64)
     n_edges = 0
-    linked = {}
+    # The edges made so far, listed at their smaller node (a node has few): first edge of
+    # each node, the next edge of the same list, and each edge's larger node.
+    first_at = np.full(node_cap, -1, np.int64)
+    next_at = np.empty(edge_cap, np.int64)
     flags = flags.copy()
     stack = np.empty((2 * n_pix + 2, 2), np.int64)
     # Tasks: (0: polyline with its flags set, 1: polyline to split, 2: piece; u, v, s, e).
@@ -330,9 +338,14 @@ def _assemble_kernel(  # noqa: PLR0917
             if what == 2:
                 lo = min(u, v)
                 hi = max(u, v)
-                key = lo * node_cap + hi
-                if u != v and key not in linked:
-                    linked[key] = True
+                known = u == v
+                g = first_at[lo]
+                while g >= 0 and not known:
+                    known = max(edge_u[g], edge_v[g]) == hi
+                    g = next_at[g]
+                if not known:
+                    next_at[n_edges] = first_at[lo]
+                    first_at[lo] = n_edges
                     at = edge_off[n_edges]
                     end = _emit(out, at, pixels, s, e, u < v)  # from the smaller node id
                     edge_off[n_edges + 1] = end
@@ -393,25 +406,24 @@ def _assemble_kernel(  # noqa: PLR0917
                 b = a
                 i1 = i
                 j -= 1
-    # Same as frame.cell_to_world of each node (the same float operations).
-    xs = np.empty(n_nodes, np.float64)
-    ys = np.empty(n_nodes, np.float64)
+    # Packed by kind of value (fewer arrays to hand back to Python).
+    nodes = np.empty((3, n_nodes), np.int64)  # row, col, kind
+    node_xy = np.empty((2, n_nodes), np.float64)
     for n in range(n_nodes):
-        xs[n] = ox + (node_c[n] + 0.5) * res
-        ys[n] = oy + ((frame_rows - node_r[n]) - 0.5) * res
-    return (
-        node_r[:n_nodes],
-        node_c[:n_nodes],
-        kind[:n_nodes],
-        xs,
-        ys,
-        edge_u[:n_edges],
-        edge_v[:n_edges],
-        out[: edge_off[n_edges]],
-        edge_off[: n_edges + 1],
-        length_m[:n_edges],
-        chain_m[:n_edges],
-    )
+        nodes[0, n] = node_r[n]
+        nodes[1, n] = node_c[n]
+        nodes[2, n] = kind[n]
+        # Same as frame.cell_to_world of each node (the same float operations).
+        node_xy[0, n] = ox + (node_c[n] + 0.5) * res
+        node_xy[1, n] = oy + ((frame_rows - node_r[n]) - 0.5) * res
+    ends = np.empty((2, n_edges), np.int64)
+    lengths = np.empty((2, n_edges), np.float64)
+    for e in range(n_edges):
+        ends[0, e] = edge_u[e]
+        ends[1, e] = edge_v[e]
+        lengths[0, e] = length_m[e]
+        lengths[1, e] = chain_m[e]
+    return nodes, node_xy, ends, lengths, out[: edge_off[n_edges]], edge_off[: n_edges + 1]
 
 
 def _assemble(  # noqa: PLR0917
@@ -431,7 +443,7 @@ def _assemble(  # noqa: PLR0917
     from its nodes' cells; each edge's ``path`` is a read-only view of one array.
     """
     ox, oy = frame.origin_xy_m
-    node_r, node_c, kind, xs, ys, us, vs, pix, off, length_m, chain_m = _assemble_kernel(
+    nodes, node_xy, ends, lengths, pix, off = _assemble_kernel(
         pruned.node_rc,
         pruned.degree,
         pruned.src,
@@ -449,28 +461,19 @@ def _assemble(  # noqa: PLR0917
     )
     pix.setflags(write=False)
     names = _KIND_NAMES
+    rows, cols, kinds = nodes.tolist()
+    xs, ys = node_xy.tolist()
     node_data = [
         {"x": x, "y": y, "row": r, "col": c, "kind": names[k]}
-        for x, y, r, c, k in zip(
-            xs.tolist(),
-            ys.tolist(),
-            node_r.tolist(),
-            node_c.tolist(),
-            kind.tolist(),
-            strict=True,
-        )
+        for x, y, r, c, k in zip(xs, ys, rows, cols, kinds, strict=True)
     ]
+    us, vs = ends.tolist()
+    length_m, chain_m = lengths.tolist()
     bounds = off.tolist()
     edges = [
         (u, v, {"path": pix[i0:i1], "length_m": length, "chain_length_m": chain})
         for u, v, i0, i1, length, chain in zip(
-            us.tolist(),
-            vs.tolist(),
-            bounds[:-1],
-            bounds[1:],
-            length_m.tolist(),
-            chain_m.tolist(),
-            strict=True,
+            us, vs, bounds[:-1], bounds[1:], length_m, chain_m, strict=True
         )
     ]
     return _simple_graph(node_data, edges)
