@@ -402,34 +402,36 @@ def _chain_kernel(skeleton, reduced):
     for i in range(n_nodes):
         node_rc[i, 0] = pr[node_rep[i]]
         node_rc[i, 1] = pc[node_rep[i]]
-    chain_rc = np.empty((used, 2), np.int64)
-    for i in range(used):
-        chain_rc[i, 0] = pr[chain_pix[i]]
-        chain_rc[i, 1] = pc[chain_pix[i]]
-    routed_rc = np.empty((k, 2), np.int64)
-    for i in range(k):
-        routed_rc[i, 0] = pr[routed_pix[i]]
-        routed_rc[i, 1] = pc[routed_pix[i]]
-    # Every chain's anchored pixels in one array (the pruning reads them so): the routed
-    # pixels of a rerouted chain, else its own.
-    n_anchored = used + k
+    # Every chain's anchored pixels in one array (its paths are views of it; the pruning
+    # reads it whole): the routed pixels of a rerouted chain, else its own. The raw pixels
+    # of the rerouted chains (their paths) go to a second, small array.
+    n_raw = 0
     for i in range(n_rerouted):
-        n_anchored -= chain_off[rerouted[i] + 1] - chain_off[rerouted[i]]
-    anchored_rc = np.empty((n_anchored, 2), np.int64)
+        n_raw += chain_off[rerouted[i] + 1] - chain_off[rerouted[i]]
+    anchored_rc = np.empty((used - n_raw + k, 2), np.int64)
     anchored_off = np.zeros(n_chains + 1, np.int64)
+    raw_rc = np.empty((n_raw, 2), np.int64)
+    raw_off = np.zeros(n_rerouted + 1, np.int64)
     at = 0
+    at_raw = 0
     i = 0
     for c in range(n_chains):
         if i < n_rerouted and rerouted[i] == c:
-            a = routed_off[i]
-            b = routed_off[i + 1]
-            anchored_rc[at : at + b - a] = routed_rc[a:b]
+            for j in range(routed_off[i], routed_off[i + 1]):
+                anchored_rc[at, 0] = pr[routed_pix[j]]
+                anchored_rc[at, 1] = pc[routed_pix[j]]
+                at += 1
+            for j in range(chain_off[c], chain_off[c + 1]):
+                raw_rc[at_raw, 0] = pr[chain_pix[j]]
+                raw_rc[at_raw, 1] = pc[chain_pix[j]]
+                at_raw += 1
             i += 1
+            raw_off[i] = at_raw
         else:
-            a = chain_off[c]
-            b = chain_off[c + 1]
-            anchored_rc[at : at + b - a] = chain_rc[a:b]
-        at += b - a
+            for j in range(chain_off[c], chain_off[c + 1]):
+                anchored_rc[at, 0] = pr[chain_pix[j]]
+                anchored_rc[at, 1] = pc[chain_pix[j]]
+                at += 1
         anchored_off[c + 1] = at
     return (
         label,
@@ -438,13 +440,11 @@ def _chain_kernel(skeleton, reduced):
         route[:n_route].copy(),
         chain_src[:n_chains].copy(),
         chain_dst[:n_chains].copy(),
-        chain_rc,
-        chain_off[: n_chains + 1].copy(),
-        rerouted[:n_rerouted].copy(),
-        routed_rc,
-        routed_off,
         anchored_rc,
         anchored_off,
+        rerouted[:n_rerouted].copy(),
+        raw_rc,
+        raw_off,
     )
 
 
@@ -535,18 +535,18 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         raise InvalidParameterError(
             f"skeleton must be a 2-D boolean array, got shape {arr.shape} dtype {arr.dtype}"
         )
-    (label, node_rc, kind, route, src, dst, rc, bounds, rerouted, arc, abounds, pool, pool_off) = (
-        _chain_kernel(arr.view(np.uint8), _REDUCED)
+    label, node_rc, kind, route, src, dst, pool, pool_off, rerouted, raw, raw_off = _chain_kernel(
+        arr.view(np.uint8), _REDUCED
     )
-    # Each path a view of the kernel's flat array (one slice per chain). A chain whose ends
-    # are node pixels already is its own anchored path (the same array); the others are
-    # views of the kernel's routed pixels.
-    ends = bounds.tolist()
-    paths = tuple([rc[a:b] for a, b in pairwise(ends)])
-    anchored = list(paths)
-    ends = abounds.tolist()
+    # Each path a view of the kernel's flat array of anchored pixels (one slice per chain): a
+    # chain whose ends are node pixels already is its own anchored path (the same array);
+    # the raw paths of the others are views of the kernel's second array.
+    ends = pool_off.tolist()
+    paths = [pool[a:b] for a, b in pairwise(ends)]
+    anchored = tuple(paths)
+    ends = raw_off.tolist()
     for c, a, b in zip(rerouted.tolist(), ends, ends[1:], strict=False):
-        anchored[c] = arc[a:b]
+        paths[c] = raw[a:b]
     node_route = {(a, b): (c, d) for a, b, c, d in route.tolist()}
     return Chains(
         node_rc=node_rc,
@@ -555,8 +555,8 @@ def chain_skeleton(skeleton: ArrayLike) -> Chains:
         node_route=node_route,
         src=src,
         dst=dst,
-        paths=paths,
-        anchored_paths=tuple(anchored),
+        paths=tuple(paths),
+        anchored_paths=anchored,
         anchored_pixels=pool,
         anchored_offsets=pool_off,
     )
