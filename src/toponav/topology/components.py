@@ -5,6 +5,8 @@ scipy's generic labelling (any rank, any structure) and the ``bincount`` / ``fin
 calls around it cost more than the work there. Runs of cells joined by union-find give the
 labels ``scipy.ndimage.label`` gives (components numbered in the raster order of their first
 cell, checked on random masks in the tests), with each component's size and first cell.
+:func:`drop_small` (the pipeline's removal of components too small for the robot) reads the
+sizes off the same runs and writes the kept runs, without a label raster.
 """
 
 from __future__ import annotations
