@@ -33,6 +33,7 @@ from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
+from toponav.topology.components import padded_box_kernel
 
 KIND_END = 0
 KIND_JUNCTION = 1
@@ -121,45 +122,10 @@ def _chain_kernel(skeleton, reduced):
     """
     rows, cols = skeleton.shape
     label = np.full((rows, cols), np.int32(-1), np.int32)
-    col_any = np.zeros(cols, np.uint8)
-    r0 = rows
-    r1 = -1
-    for r in range(rows):
-        row = skeleton[r]
-        any_in_row = np.uint8(0)
-        for c in range(cols):
-            col_any[c] |= row[c]
-        for c in range(cols):
-            any_in_row |= row[c]
-        if any_in_row:
-            r0 = min(r0, r)
-            r1 = r
-    if r1 < 0:
-        r0 = 0
-        c0 = 0
-        height = 0
-        width = 0
-    else:
-        c0 = 0
-        while not col_any[c0]:
-            c0 += 1
-        c1 = cols - 1
-        while not col_any[c1]:
-            c1 -= 1
-        height = r1 - r0 + 1
-        width = c1 - c0 + 1
+    img, r0, c0, height, width, n_pix = padded_box_kernel(skeleton, 1)
     stride = width + 2
     n = (height + 2) * stride
     step = np.uint64(stride)
-    # Rounded up to whole 8-byte words, which the scan for skeleton pixels reads.
-    img = np.zeros((n + 7) // 8 * 8, np.uint8)
-    n_pix = 0
-    for r in range(height):
-        src = skeleton[r0 + r, c0 : c0 + width]
-        dst = img[(r + 1) * stride + 1 : (r + 1) * stride + 1 + width]
-        for c in range(width):
-            dst[c] = src[c]
-            n_pix += src[c]
     # Skeleton pixels in raster order (8 pixels at a time: most are background): flat
     # index, raster row and column, and the number of each pixel (``idx``, set on skeleton
     # pixels only).

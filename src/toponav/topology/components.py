@@ -16,7 +16,60 @@ from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import NDArray
 
-__all__ = ["drop_small", "label", "label_kernel"]
+__all__ = ["drop_small", "label", "label_kernel", "padded_box_kernel"]
+
+
+@njit(cache=True)
+def padded_box_kernel(mask, pad):  # pragma: no cover
+    """The bounding box of ``mask``'s cells, copied into a zeroed, ``pad``-wide frame.
+
+    Returns ``(img, r0, c0, height, width, count)``: ``img`` is the flat uint8 box of
+    ``(height + 2 pad) x (width + 2 pad)`` pixels (rounded up to whole 8-byte words, which
+    the kernels' word scans read), ``(r0, c0)`` the box's first cell in the raster and
+    ``count`` the number of cells. An empty mask gives ``height = width = 0`` at ``(0, 0)``.
+    Thinning and chaining work on this box, where raster order is the raster's.
+    """
+    rows, cols = mask.shape
+    # Loops without early exit, which vectorise.
+    col_any = np.zeros(cols, np.uint8)
+    r0 = rows
+    r1 = -1
+    for r in range(rows):
+        row = mask[r]
+        any_in_row = np.uint8(0)
+        for c in range(cols):
+            col_any[c] |= row[c]
+        for c in range(cols):
+            any_in_row |= row[c]
+        if any_in_row:
+            r0 = min(r0, r)
+            r1 = r
+    if r1 < 0:
+        r0 = 0
+        c0 = 0
+        height = 0
+        width = 0
+    else:
+        c0 = 0
+        while not col_any[c0]:
+            c0 += 1
+        c1 = cols - 1
+        while not col_any[c1]:
+            c1 -= 1
+        height = r1 - r0 + 1
+        width = c1 - c0 + 1
+    stride = width + 2 * pad
+    n = (height + 2 * pad) * stride
+    img = np.zeros((n + 7) // 8 * 8, np.uint8)
+    count = 0
+    for r in range(height):
+        src = mask[r0 + r, c0 : c0 + width]
+        start = (r + pad) * stride + pad
+        dst = img[start : start + width]
+        for c in range(width):
+            dst[c] = src[c]
+            count += src[c]
+    return img, r0, c0, height, width, count
 
 
 @njit(cache=True)

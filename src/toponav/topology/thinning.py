@@ -49,6 +49,7 @@ from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
+from toponav.topology.components import padded_box_kernel
 
 # Offsets (drow, dcol) of P2..P9, counter-clockwise from north (the paper's labelling).
 NEIGHBOUR_OFFSETS = np.array(
@@ -181,40 +182,10 @@ def _thin_kernel(free, guarded, flags):
     """
     rows, cols = free.shape
     out = np.zeros((rows, cols), np.bool_)
-    # Bounding box of the foreground (loops without early exit, which vectorise).
-    col_any = np.zeros(cols, np.uint8)
-    r0 = rows
-    r1 = -1
-    for r in range(rows):
-        row = free[r]
-        any_in_row = np.uint8(0)
-        for c in range(cols):
-            col_any[c] |= row[c]
-        for c in range(cols):
-            any_in_row |= row[c]
-        if any_in_row:
-            r0 = min(r0, r)
-            r1 = r
-    if r1 < 0:
+    img, r0, c0, height, width, n_fg = padded_box_kernel(free, 2)
+    if height == 0:
         return out, 0
-    c0 = 0
-    while not col_any[c0]:
-        c0 += 1
-    c1 = cols - 1
-    while not col_any[c1]:
-        c1 -= 1
-    height = r1 - r0 + 1
-    width = c1 - c0 + 1
     n = (height + 4) * (width + 4)
-    # Whole 8-byte words, which the irreducible step scans for foreground.
-    img = np.zeros((n + 7) // 8 * 8, np.uint8)
-    n_fg = 0
-    for r in range(height):
-        src = free[r0 + r, c0 : c0 + width]
-        dst = img[(r + 2) * (width + 4) + 2 : (r + 2) * (width + 4) + 2 + width]
-        for c in range(width):
-            dst[c] = src[c]
-            n_fg += src[c]
     one = np.uint64(1)
     two = np.uint64(2)
     step = np.uint64(width + 4)
