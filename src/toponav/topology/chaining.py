@@ -33,7 +33,7 @@ from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
-from toponav.topology.components import padded_box_kernel
+from toponav.topology.components import neighbour_code, padded_box_kernel
 
 KIND_END = 0
 KIND_JUNCTION = 1
@@ -85,25 +85,9 @@ _REDUCED = _reduced_table()
 
 
 @njit(cache=True, inline="always")
-def _code(img, f, step):
-    """8-bit neighbour code of ``f`` (bit ``i``: neighbour ``i`` of ``_around``), branch-free."""
-    one = np.uint64(1)
-    return (
-        img[f - step]
-        | (img[f - step - one] << 1)
-        | (img[f - one] << 2)
-        | (img[f + step - one] << 3)
-        | (img[f + step] << 4)
-        | (img[f + step + one] << 5)
-        | (img[f + one] << 6)
-        | (img[f - step + one] << 7)
-    )
-
-
-@njit(cache=True, inline="always")
 def _reduced(img, f, step, out, reduced):
     """Reduced neighbours of pixel ``f`` into ``out``; a diagonal counts only without a 4-path."""
-    kept = reduced[0, _code(img, f, step)]
+    kept = reduced[0, neighbour_code(img, f, step)]
     k = 0
     for i, g in enumerate(_around(f, step)):
         out[k] = g
@@ -161,7 +145,7 @@ def _chain_kernel(skeleton, reduced):
     nb_b = np.empty(n_pix, np.int32)
     for i in range(n_pix):
         f = pix[i]
-        code = _code(img, f, step)
+        code = neighbour_code(img, f, step)
         deg[i] = reduced[1, code]
         # Read only when deg is 2 (a pixel number then; any value else).
         nb_a[i] = idx[f + offsets[reduced[2, code]]]

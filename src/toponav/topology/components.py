@@ -16,7 +16,27 @@ from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import NDArray
 
-__all__ = ["drop_small", "label", "label_kernel", "padded_box_kernel"]
+__all__ = ["drop_small", "label", "label_kernel", "neighbour_code", "padded_box_kernel"]
+
+
+@njit(cache=True, inline="always")
+def neighbour_code(img, f, step):  # pragma: no cover
+    """8-bit neighbour code of flat pixel ``f`` (row stride ``step``, unsigned), branch-free.
+
+    Bit ``i`` is neighbour ``i`` counter-clockwise from north (N, NW, W, SW, S, SE, E, NE:
+    the paper's P2..P9), the order of thinning's rules and of chaining's ``_around``.
+    """
+    one = np.uint64(1)
+    return (
+        img[f - step]
+        | (img[f - step - one] << 1)
+        | (img[f - one] << 2)
+        | (img[f + step - one] << 3)
+        | (img[f + step] << 4)
+        | (img[f + step + one] << 5)
+        | (img[f + one] << 6)
+        | (img[f - step + one] << 7)
+    )
 
 
 @njit(cache=True)

@@ -49,7 +49,7 @@ from numba.cpython.unsafe.numbers import trailing_zeros
 from numpy.typing import ArrayLike, NDArray
 
 from toponav.errors import InvalidParameterError
-from toponav.topology.components import padded_box_kernel
+from toponav.topology.components import neighbour_code, padded_box_kernel
 
 # Offsets (drow, dcol) of P2..P9, counter-clockwise from north (the paper's labelling).
 NEIGHBOUR_OFFSETS = np.array(
@@ -206,16 +206,7 @@ def _thin_kernel(free, guarded, flags):
         base = np.uint64(r) * step + two
         for k in range(width + 1):
             f = base + np.uint64(k)
-            codes[f] = (
-                img[f - step]
-                | (img[f - step - one] << 1)
-                | (img[f - one] << 2)
-                | (img[f + step - one] << 3)
-                | (img[f + step] << 4)
-                | (img[f + step + one] << 5)
-                | (img[f + one] << 6)
-                | (img[f - step + one] << 7)
-            )
+            codes[f] = neighbour_code(img, f, step)
         if r == height + 2:
             break  # the row below the foreground: codes only
         for k in range(width):
