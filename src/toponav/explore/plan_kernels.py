@@ -613,6 +613,27 @@ def piece_labels_kernel(rows, cols, cells):  # pragma: no cover
     return labels, sizes[: n + 1].copy()
 
 
+@njit(cache=True, inline="always")
+def _claim_run(state, r, c, cols, run_r, run_lo, run_hi, top):  # noqa: PLR0917  # pragma: no cover
+    """Fill the run of unreached cells (``state`` 1) through ``(r, c)`` with 2 and push it.
+
+    The run goes on the stack at ``top`` as (row, first, last column); returns its last column.
+    """
+    base = r * cols
+    lo = c
+    while lo > 0 and state[base + lo - 1] == 1:
+        lo -= 1
+    hi = c
+    while hi < cols - 1 and state[base + hi + 1] == 1:
+        hi += 1
+    for j in range(base + lo, base + hi + 1):
+        state[j] = 2
+    run_r[top] = r
+    run_lo[top] = lo
+    run_hi[top] = hi
+    return hi
+
+
 @njit(cache=True)
 def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
     """The 8-connected components of ``mask`` that hold any of the seed cells.
@@ -643,17 +664,7 @@ def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
         base = r * cols
         if state[base + c] == 2:
             continue  # in the component of an earlier seed
-        lo = c
-        while lo > 0 and state[base + lo - 1] == 1:
-            lo -= 1
-        hi = c
-        while hi < cols - 1 and state[base + hi + 1] == 1:
-            hi += 1
-        for j in range(base + lo, base + hi + 1):
-            state[j] = 2
-        run_r[0] = r
-        run_lo[0] = lo
-        run_hi[0] = hi
+        _claim_run(state, r, c, cols, run_r, run_lo, run_hi, 0)
         top = 1
         while top > 0:
             top -= 1
@@ -670,17 +681,7 @@ def reachable_kernel(mask, seed_r, seed_c):  # pragma: no cover
                     if state[nb + j] != 1:
                         j += 1
                         continue
-                    left = j
-                    while left > 0 and state[nb + left - 1] == 1:
-                        left -= 1
-                    right = j
-                    while right < cols - 1 and state[nb + right + 1] == 1:
-                        right += 1
-                    for k in range(nb + left, nb + right + 1):
-                        state[k] = 2
-                    run_r[top] = a
-                    run_lo[top] = left
-                    run_hi[top] = right
+                    right = _claim_run(state, a, j, cols, run_r, run_lo, run_hi, top)
                     top += 1
                     j = right + 2  # the cell after the run is not on the mask or reached
     part = np.empty(n, np.bool_)
