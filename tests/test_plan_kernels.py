@@ -191,6 +191,16 @@ def test_frontier_of_a_window_decides_cells_away_from_its_edge(seed, min_piece):
     assert np.array_equal(window[rs - r0 : cs - r0, qs - c0 : qe - c0], whole[rs:cs, qs:qe])
 
 
+def _least_hypot(points, targets):
+    """The A* heuristic's reference: numpy's broadcast hypot and minimum, as bytes."""
+    return np.min(
+        np.hypot(
+            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
+        ),
+        axis=1,
+    ).tobytes()
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10_000))
 def test_nearest_distance_equals_the_numpy_broadcast(seed):
@@ -198,14 +208,7 @@ def test_nearest_distance_equals_the_numpy_broadcast(seed):
     rng = np.random.default_rng(seed)
     points = rng.normal(0.0, 3.0, (int(rng.integers(0, 30)), 2))
     targets = rng.normal(0.0, 3.0, (int(rng.integers(1, 12)), 2))
-    want = np.min(
-        np.hypot(
-            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
-        ),
-        axis=1,
-    )
-    got = pk.nearest_distance_kernel(points, targets)
-    assert got.tobytes() == want.tobytes()
+    assert pk.nearest_distance_kernel(points, targets).tobytes() == _least_hypot(points, targets)
 
 
 @settings(max_examples=60, deadline=None)
@@ -225,14 +228,7 @@ def test_nearest_distance_keeps_the_least_hypot_on_near_ties(seed, kind):
         base = np.repeat(rng.normal(0.0, 1.0, (1, 2)), int(rng.integers(2, 20)), axis=0)
         targets = base + rng.integers(-3, 4, base.shape) * np.spacing(base)
         points = np.vstack([rng.normal(0.0, 1.0, (10, 2)), targets[:1]])
-    want = np.min(
-        np.hypot(
-            targets[None, :, 0] - points[:, 0, None], targets[None, :, 1] - points[:, 1, None]
-        ),
-        axis=1,
-    )
-    got = pk.nearest_distance_kernel(points, targets)
-    assert got.tobytes() == want.tobytes()
+    assert pk.nearest_distance_kernel(points, targets).tobytes() == _least_hypot(points, targets)
 
 
 @settings(max_examples=60, deadline=None)
