@@ -185,7 +185,7 @@ def test_fallback_targets_only_for_observable_uncovered_pieces():
 
     def targets():
         return gn.fallback_targets(
-            frontier, config, covered, FRAME, free=free, sense_radius_m=0.4, min_cells=2
+            frontier, config, covered, FRAME, blocked=~free, sense_radius_m=0.4, min_cells=2
         )
 
     found = targets()
@@ -207,10 +207,10 @@ def test_fallback_targets_need_a_line_of_sight():
     frontier = np.zeros(FRAME.shape, dtype=bool)
     frontier[5:9, 13] = True
     covered = np.zeros(FRAME.shape, dtype=bool)
-    kwargs = {"free": free, "sense_radius_m": 0.4, "min_cells": 2}
-    assert len(gn.fallback_targets(frontier, config, covered, FRAME, **kwargs)) == 1
+    kwargs = {"sense_radius_m": 0.4, "min_cells": 2}
+    assert len(gn.fallback_targets(frontier, config, covered, FRAME, blocked=~free, **kwargs)) == 1
     free[:, 11] = False  # a wall the grid knows between the robot's space and the piece
-    assert gn.fallback_targets(frontier, config, covered, FRAME, **kwargs) == []
+    assert gn.fallback_targets(frontier, config, covered, FRAME, blocked=~free, **kwargs) == []
 
 
 def test_simple_graph_keeps_the_shorter_parallel_chain_and_drops_loops():

@@ -349,11 +349,10 @@ def fallback_targets(
     covered: NDArray[np.bool_],
     frame: GridFrame,
     *,
-    free: NDArray[np.bool_] | None = None,
+    blocked: NDArray[np.bool_],
     sense_radius_m: float,
     min_cells: int,
     tries_per_piece: int = 8,
-    blocked: NDArray[np.bool_] | None = None,
 ) -> list[tuple[tuple[float, float], int]]:
     """Targets for frontier pieces that no goal node covers.
 
@@ -362,8 +361,8 @@ def fallback_targets(
     one of its cells, for the piece cell closest to configuration space that is within
     ``sense_radius_m`` of it *and in sight* of it (the straight line runs through known free
     cells, so a sonar there can see it; a frontier on the far side of a wall is no target).
-    Up to ``tries_per_piece`` cells per piece are tried, nearest first. The known free cells
-    are given as ``free`` or as their complement ``blocked`` (what the sight lines test).
+    Up to ``tries_per_piece`` cells per piece are tried, nearest first. ``blocked`` is the
+    complement of the known free cells (what the sight lines test).
 
     Returns
     -------
@@ -375,7 +374,7 @@ def fallback_targets(
         np.ascontiguousarray(frontier, dtype=np.bool_),
         np.ascontiguousarray(covered, dtype=np.bool_),
         np.ascontiguousarray(config_free, dtype=np.bool_),
-        np.ascontiguousarray(~free if blocked is None else blocked, dtype=np.bool_),
+        np.ascontiguousarray(blocked, dtype=np.bool_),
         sense_radius_m / frame.resolution_m,
         min_cells,
         tries_per_piece,
